@@ -591,6 +591,23 @@ pub struct SolverConfig {
     pub entry_burn_min_s: f64,
     /// Weight of the coasting-attitude regulariser.
     pub attitude_regularisation: f64,
+    /// NLP method: `sqp` (trust-region Sℓ1QP, clarabel subproblems) or `interior_point`
+    /// (primal-dual interior point with a filter line search).
+    pub method: NlpMethodChoice,
+    /// Polishing pass after the batch: each sample is re-solved warm-started from this many of
+    /// its nearest solved neighbours and the better optimum kept (0: no polishing).
+    pub polish_neighbours: u32,
+}
+
+/// `solver.method`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum NlpMethodChoice {
+    /// Trust-region Sℓ1QP with clarabel subproblems.
+    #[default]
+    Sqp,
+    /// Primal-dual interior point (Wächter & Biegler 2006).
+    InteriorPoint,
 }
 
 impl Default for SolverConfig {
@@ -604,6 +621,8 @@ impl Default for SolverConfig {
             time_budget_s: 60.0,
             entry_burn_min_s: 1.0,
             attitude_regularisation: 1e-3,
+            method: NlpMethodChoice::Sqp,
+            polish_neighbours: 0,
         }
     }
 }

@@ -387,6 +387,12 @@ pub(super) fn check(c: &Config) -> Result<(), Violation> {
             format!("expected 1 to 100, got {}", so.starts_per_sample),
         );
     }
+    if so.polish_neighbours > 32 {
+        k.fail(
+            "solver.polish_neighbours",
+            format!("expected 0 to 32 neighbours, got {}", so.polish_neighbours),
+        );
+    }
     k.positive("solver.time_budget_s", so.time_budget_s);
     k.non_negative("solver.entry_burn_min_s", so.entry_burn_min_s);
     k.non_negative("solver.attitude_regularisation", so.attitude_regularisation);
