@@ -159,6 +159,16 @@ fn micro_study_runs_resumes_and_maps() {
     assert_eq!(c, 0, "{o4}\n{e4}");
     assert!(o4.contains("figure files"), "{o4}");
     assert!(drl.join("maps").join("drl_phase_structure.png").exists());
+    // the run folder's findings beside seed 001 (written by `run` and by `map`)
+    if drl.join("surrogate.json").exists() {
+        let md = std::fs::read_to_string(out.join("summary.md")).expect("summary.md");
+        assert!(md.contains("| §5.2 | DRL: the propellant rises"), "{md}");
+        assert!(md.contains("not measured: no RTLS study"), "{md}");
+        let js: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("findings.json")).unwrap())
+                .unwrap();
+        assert_eq!(js["claims"].as_array().unwrap().len(), 13);
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

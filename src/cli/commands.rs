@@ -84,7 +84,7 @@ pub fn dispatch(cmd: super::Cli) -> Result<()> {
             rtls_dir,
             drl_dir,
             out,
-        } => super::study_cmds::compare_cmd(&rtls_dir, &drl_dir, &out),
+        } => super::study_cmds::compare_cmd(&rtls_dir, &drl_dir, &out).map(|_| ()),
         Command::Merge { dirs, out } => merge_cmd(&dirs, &out),
         Command::Fqa { config, out } => fqa_cmd(config.as_deref(), &out),
         Command::Bench { what } => bench_cmd(what.as_deref()),

@@ -96,14 +96,79 @@ pub fn run_cmd(
             .find(|o| o.strategy == s && o.fit.is_ok())
             .map(|o| o.dir.clone())
     };
-    if let (Some(r), Some(d)) = (fitted(Strategy::Rtls), fitted(Strategy::Drl)) {
-        compare_cmd(&r, &d, &out.join("compare"))?;
+    let cmp = match (fitted(Strategy::Rtls), fitted(Strategy::Drl)) {
+        (Some(r), Some(d)) => Some(compare_cmd(&r, &d, &out.join("compare"))?),
+        _ => None,
+    };
+    let elapsed = t0.elapsed().as_secs_f64();
+    if shard.is_none() {
+        let note = format!(
+            "`mecomap run {}` took {elapsed:.0} s with {} worker(s) on this machine.",
+            cpath.display(),
+            if opts.jobs == 0 {
+                std::thread::available_parallelism().map_or(1, |n| n.get())
+            } else {
+                opts.jobs
+            }
+        );
+        write_findings(&out, cmp.as_ref(), Some(&note))?;
     }
-    println!(
-        "done in {:.1} s; results in {}",
-        t0.elapsed().as_secs_f64(),
-        out.display()
+    println!("done in {elapsed:.1} s; results in {}", out.display());
+    Ok(())
+}
+
+/// Writes `out/summary.md` and `out/findings.json`: this run's findings beside seed 001's
+/// ([`crate::report::claims`]), from the fitted studies `out/rtls` and `out/drl` present.
+pub fn write_findings(
+    out: &Path,
+    cmp: Option<&crate::report::CompareSummary>,
+    note: Option<&str>,
+) -> Result<()> {
+    let mut found = Vec::new();
+    for s in [Strategy::Rtls, Strategy::Drl] {
+        let dir = out.join(s.name());
+        let sp = dir.join(crate::study::run::SURROGATE_FILE);
+        if !sp.exists() {
+            found.push(None);
+            continue;
+        }
+        let cfg = crate::study::run::study_config(&dir)?;
+        let sur =
+            crate::surrogate::Surrogate::load(&sp).with_context(|| format!("{}", sp.display()))?;
+        let records = crate::study::run::load_records(&dir, s)?;
+        found.push(Some(crate::report::strategy_findings(
+            &cfg, s, &sur, &records, 21,
+        )?));
+    }
+    if found.iter().all(Option::is_none) {
+        return Ok(());
+    }
+    let title = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
+    let mut md = crate::report::findings_markdown(
+        &format!("mecomap run `{title}`"),
+        found[0].as_ref(),
+        found[1].as_ref(),
+        cmp,
     );
+    if let Some(n) = note {
+        md.push_str(&format!("\n{n}\n"));
+    }
+    let path = out.join("summary.md");
+    std::fs::write(&path, md).with_context(|| format!("{}", path.display()))?;
+    let claims = crate::report::claims(found[0].as_ref(), found[1].as_ref(), cmp);
+    let json = serde_json::json!({
+        "rtls": found[0],
+        "drl": found[1],
+        "claims": claims,
+        "note": note,
+    });
+    let jpath = out.join("findings.json");
+    std::fs::write(&jpath, serde_json::to_string_pretty(&json)? + "\n")
+        .with_context(|| format!("{}", jpath.display()))?;
+    println!("findings beside seed 001 → {}", path.display());
     Ok(())
 }
 
@@ -157,7 +222,10 @@ pub fn map_cmd(dir: &Path) -> Result<()> {
             .into_iter()
             .find(|p| p.join("surrogate.json").exists()),
     ) {
-        compare_cmd(&r, &dd, &dir.join("compare"))?;
+        let cmp = compare_cmd(&r, &dd, &dir.join("compare"))?;
+        write_findings(dir, Some(&cmp), None)?;
+    } else if dir.join("rtls").exists() || dir.join("drl").exists() {
+        write_findings(dir, None, None)?;
     }
     Ok(())
 }
@@ -175,7 +243,7 @@ fn print_maps(dir: &Path, o: &crate::study::maps::MapsOutcome) {
 }
 
 /// `mecomap compare RTLS_DIR DRL_DIR --out DIR`.
-pub fn compare_cmd(rtls: &Path, drl: &Path, out: &Path) -> Result<()> {
+pub fn compare_cmd(rtls: &Path, drl: &Path, out: &Path) -> Result<crate::report::CompareSummary> {
     let s = crate::study::maps::compare_folders(rtls, drl, out)?;
     println!(
         "comparison at {} km downrange (RTLS) / {} km altitude (DRL) → {}",
@@ -191,5 +259,5 @@ pub fn compare_cmd(rtls: &Path, drl: &Path, out: &Path) -> Result<()> {
     if let Some(d) = s.mean_propellant_difference_drl_minus_rtls_kg {
         println!("  mean propellant DRL − RTLS where both are feasible: {d:+.1} kg");
     }
-    Ok(())
+    Ok(s)
 }

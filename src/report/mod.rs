@@ -24,11 +24,15 @@
 //! same cells the maps draw, so the fractions of all categories sum to one.
 
 mod compare;
+mod findings;
 mod landing;
 mod performance;
 mod spectra;
 
 pub use compare::{compare, CompareSummary, GridInfo, Region, RegionFraction};
+pub use findings::{
+    claims, findings_markdown, strategy_findings, Claim, StrategyFindings, Trend, Verdict,
+};
 pub use landing::{drl_landing_map, structure_map};
 pub use performance::performance_maps;
 pub use spectra::{
@@ -102,7 +106,7 @@ impl Figures {
 
 /// The errors of a study surrogate as stored with it (held-out test points and Rippa's LOOCV),
 /// in the output's unit (kg of landing mass = kg of propellant).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
 pub struct SurrogateErrors {
     /// Number of held-out test points (`None` without validation).
     pub test_points: Option<usize>,
