@@ -341,7 +341,7 @@ fn short_axis(name: &str) -> &str {
     }
 }
 
-fn trend<'a>(f: &'a StrategyFindings, axis: usize) -> Option<&'a Trend> {
+fn trend(f: &StrategyFindings, axis: usize) -> Option<&Trend> {
     f.trends.get(axis)
 }
 
