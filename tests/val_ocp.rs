@@ -484,3 +484,190 @@ fn val_landing_3d_warm_start() {
     assert_eq!(cold2.status, Status::Optimal, "{}", cold2.message);
     assert!((warm.phases[3].final_state()[6] - cold2.phases[3].final_state()[6]).abs() < 0.01);
 }
+
+/// Dense Hessian of the Lagrangian assembled from the transcription's blocks.
+fn dense_hessian(tr: &mut Transcription, x: &[f64], sigma: f64, lambda: &[f64]) -> Vec<f64> {
+    let n = tr.num_variables();
+    let shapes = tr.hessian_structure();
+    let mut blocks: Vec<Vec<f64>> = shapes
+        .iter()
+        .map(|s| vec![0.0; s.vars.len() * s.vars.len()])
+        .collect();
+    tr.hessian(x, sigma, lambda, &mut blocks).unwrap();
+    let mut h = vec![0.0; n * n];
+    for (s, b) in shapes.iter().zip(&blocks) {
+        let k = s.vars.len();
+        for (a, &i) in s.vars.iter().enumerate() {
+            for (c, &j) in s.vars.iter().enumerate() {
+                h[i * n + j] += b[a * k + c];
+            }
+        }
+    }
+    h
+}
+
+/// σ∇f + Jᵀλ of a transcription.
+fn lagrangian_gradient(tr: &mut Transcription, x: &[f64], sigma: f64, lambda: &[f64]) -> Vec<f64> {
+    let n = tr.num_variables();
+    let st = tr.jacobian_structure();
+    let mut g = vec![0.0; n];
+    tr.gradient(x, &mut g).unwrap();
+    let mut jac = vec![0.0; st.len()];
+    tr.jacobian(x, &mut jac).unwrap();
+    let mut out: Vec<f64> = g.iter().map(|v| sigma * v).collect();
+    for (&(r, c), v) in st.iter().zip(&jac) {
+        out[c] += lambda[r] * v;
+    }
+    out
+}
+
+/// Interior path points (quadratic interpolants at θ = 1/4, 3/4 of every segment): the
+/// Jacobian matches central differences within 1e-6 (as `val_finite_difference_derivatives`)
+/// and the block Hessian of the Lagrangian, with pseudo-random multipliers on every row,
+/// matches central differences of σ∇f + Jᵀλ within 2e-4 · max(1, |H_ij|) (the blocks are
+/// forward differences of exact Jacobians with step 1e-6: error O(1e-6·|∇³|) plus round-off
+/// ~1e-16/1e-6 relative to the gradient). The acceleration constraint thrust·u/m is
+/// nonlinear in (u, m), so its interior-point Hessian blocks are not zero.
+#[test]
+fn val_interior_path_point_derivatives() {
+    let vl = VerticalLanding::default();
+    let (mut problem, guess) = min_mass_problem(&vl, 3, Some(50.0));
+    problem.phases[1].path_interior_fractions = vec![0.25, 0.75];
+    let (plain, _) = min_mass_problem(&vl, 3, Some(50.0));
+    let m_plain = Transcription::new(&plain).unwrap().num_constraints();
+    let mut tr = Transcription::new(&problem).unwrap();
+    assert_eq!(
+        tr.num_constraints(),
+        m_plain + 3 * 2,
+        "one row per interior point"
+    );
+    let mut x = tr.initial_point(&guess).unwrap();
+    for (j, v) in x.iter_mut().enumerate() {
+        *v += 0.01 * ((j as f64) * 1.7).sin();
+    }
+    let rep = check_derivatives(&mut tr, &x, 1e-6, 1e-7).unwrap();
+    assert!(rep.jacobian_max_error < 1e-6, "{rep:?}");
+    assert!(rep.missing_entries.is_empty(), "{rep:?}");
+
+    let n = tr.num_variables();
+    let m = tr.num_constraints();
+    let lambda: Vec<f64> = (0..m).map(|i| ((i as f64) * 0.77).cos()).collect();
+    let sigma = 0.7;
+    let h = dense_hessian(&mut tr, &x, sigma, &lambda);
+    let eps = 1e-5;
+    let mut worst = 0.0f64;
+    for j in 0..n {
+        let mut xp = x.clone();
+        let mut xm = x.clone();
+        xp[j] += eps;
+        xm[j] -= eps;
+        let gp = lagrangian_gradient(&mut tr, &xp, sigma, &lambda);
+        let gm = lagrangian_gradient(&mut tr, &xm, sigma, &lambda);
+        for i in 0..n {
+            let fd = (gp[i] - gm[i]) / (2.0 * eps);
+            let e = (fd - h[i * n + j]).abs() / h[i * n + j].abs().max(1.0);
+            worst = worst.max(e);
+        }
+    }
+    assert!(
+        worst < 2e-4,
+        "Hessian vs central differences: worst relative error {worst:e}"
+    );
+}
+
+/// The interior-point rows are the path constraint evaluated on the quadratic interpolants:
+/// with the burn phase's node values set to known numbers, each row equals
+/// thrust·u(θ)/m(θ)/scale computed here by hand from the Lagrange weights (1e-12 relative).
+/// Rows of a phase are ordered defects, path at the collocation points, interior points,
+/// linkage (the transcription's documented layout).
+#[test]
+fn val_interior_path_point_values() {
+    let vl = VerticalLanding::default();
+    let (mut problem, mut guess) = min_mass_problem(&vl, 3, Some(50.0));
+    problem.phases[1].path_interior_fractions = vec![0.25, 0.75];
+    // burn phase samples exactly at its 7 collocation points, mass and throttle non-linear in τ
+    let taus: Vec<f64> = (0..7).map(|j| j as f64 / 6.0).collect();
+    let mass = |t: f64| 1000.0 - 80.0 * t + 30.0 * (3.0 * t).sin();
+    let thr = |t: f64| 0.6 + 0.3 * (5.0 * t).cos();
+    let g1 = &mut guess.phases[1];
+    g1.tau = taus.clone();
+    g1.states = taus
+        .iter()
+        .map(|&t| vec![500.0 * (1.0 - t), -50.0, mass(t)])
+        .collect();
+    g1.controls = taus.iter().map(|&t| vec![thr(t)]).collect();
+    let mut tr = Transcription::new(&problem).unwrap();
+    let x = tr.initial_point(&guess).unwrap();
+    let mut g = vec![0.0; tr.num_constraints()];
+    tr.constraints(&x, &mut g).unwrap();
+    // phase 0 (coast): 3 segments × 2 × 3 states defects, no path constraints;
+    // phase 1: 18 defects, 7 path rows, then the 6 interior rows
+    let first = 18 + 18 + 7;
+    let mut row = first;
+    for k in 0..3 {
+        for t in [0.25f64, 0.75] {
+            let w = [
+                (1.0 - t) * (1.0 - 2.0 * t),
+                4.0 * t * (1.0 - t),
+                t * (2.0 * t - 1.0),
+            ];
+            let pts = [taus[2 * k], taus[2 * k + 1], taus[2 * k + 2]];
+            let m: f64 = (0..3).map(|q| w[q] * mass(pts[q])).sum();
+            let u: f64 = (0..3).map(|q| w[q] * thr(pts[q])).sum();
+            let want = vl.thrust_n * u / m / 10.0;
+            assert!(
+                (g[row] - want).abs() <= 1e-12 * want.abs(),
+                "segment {k}, θ {t}: row {row} = {} vs {want}",
+                g[row]
+            );
+            row += 1;
+        }
+    }
+    // the rows are bounded like the path constraint: (−∞, 50/10]
+    let (mut lo, mut hi) = (vec![0.0; g.len()], vec![0.0; g.len()]);
+    tr.constraint_bounds(&mut lo, &mut hi);
+    for r in first..row {
+        assert_eq!((lo[r], hi[r]), (f64::NEG_INFINITY, 5.0), "row {r}");
+    }
+}
+
+/// With interior path points the acceleration limit also holds on the interpolants between
+/// the collocation points (θ = 1/4, 3/4 of every burn segment, within 1e-6 of the limit), and
+/// the minimum initial mass cannot be below that of the node-only transcription (the
+/// interior points only add constraints; reference: the same problem without them, 1e-6 kg).
+#[test]
+fn val_interior_path_points_bound_the_interpolant() {
+    let vl = VerticalLanding::default();
+    let limit = 6.0 * 9.81;
+    let (plain, guess) = min_mass_problem(&vl, 6, Some(limit));
+    let (mut problem, _) = min_mass_problem(&vl, 6, Some(limit));
+    problem.phases[1].path_interior_fractions = vec![0.25, 0.75];
+    let a = ocp::solve(&plain, &guess, &settings()).unwrap();
+    let b = ocp::solve(&problem, &guess, &settings()).unwrap();
+    assert_eq!(a.status, Status::Optimal, "{}", a.message);
+    assert_eq!(b.status, Status::Optimal, "{}", b.message);
+    assert!(
+        b.parameters[0] >= a.parameters[0] - 1e-6,
+        "{} < {}",
+        b.parameters[0],
+        a.parameters[0]
+    );
+    let ph = &b.phases[1];
+    let segs = (ph.states.len() - 1) / 2;
+    for k in 0..segs {
+        for t in [0.25f64, 0.75] {
+            let w = [
+                (1.0 - t) * (1.0 - 2.0 * t),
+                4.0 * t * (1.0 - t),
+                t * (2.0 * t - 1.0),
+            ];
+            let m: f64 = (0..3).map(|q| w[q] * ph.states[2 * k + q][2]).sum();
+            let u: f64 = (0..3).map(|q| w[q] * ph.controls[2 * k + q][0]).sum();
+            let acc = vl.thrust_n * u / m;
+            assert!(
+                acc <= limit * (1.0 + 1e-6),
+                "segment {k}, θ {t}: {acc} > {limit}"
+            );
+        }
+    }
+}

@@ -230,6 +230,15 @@ pub struct Phase {
     pub control_smoothing: f64,
     /// Enforce path constraints at segment midpoints too (default true).
     pub path_at_midpoints: bool,
+    /// Also enforce the path constraints at interior points of every segment, on the
+    /// quadratic interpolants of state and control through (x_k, x_m, x_{k+1}) at the given
+    /// fractions θ ∈ (0, 1) of the segment (e.g. `[0.25, 0.75]`): a peak between the
+    /// collocation points is caught. Default none.
+    pub path_interior_fractions: Vec<f64>,
+    /// Which path constraints are also bounded at the interior points (one flag per path
+    /// constraint; empty: all). E.g. a normalisation ‖u‖² = 1 must hold at the collocation
+    /// points only — the interpolant of unit vectors is not one.
+    pub path_interior_rows: Vec<bool>,
     /// Add the continuity constraint x(0) = x_prev(T_prev) (default true; ignored for phase 0;
     /// both phases must have the same nx).
     pub link_to_previous: bool,
@@ -265,6 +274,8 @@ impl Phase {
             path_scale: vec![1.0; np],
             control_smoothing: 0.0,
             path_at_midpoints: true,
+            path_interior_fractions: Vec::new(),
+            path_interior_rows: Vec::new(),
             link_to_previous: true,
             dynamics,
         }

@@ -16,6 +16,14 @@
 //! supplied block-wise: one block per collocation point over (x_j, u_j, T) — the defects are
 //! linear except in the terms T·f(x_j, u_j) — from forward differences of the exact Jacobians,
 //! one block per event function and the (convex) regulariser blocks.
+//!
+//! Optional interior path points ([`super::Phase::path_interior_fractions`]): at a fraction θ
+//! of segment k the state and control are the quadratic Lagrange interpolants through the
+//! segment's three points, x(θ) = w₀ x_k + w_m x_m + w₁ x_{k+1} with
+//! w₀ = (1 − θ)(1 − 2θ), w_m = 4θ(1 − θ), w₁ = θ(2θ − 1) (likewise u), and the path constraint
+//! c(x(θ), u(θ)) is bounded like at the collocation points. Its Jacobian is w_a ∂c at each of
+//! the three points and its Hessian block over the three points' (x, u) is
+//! (w wᵀ) ⊗ ∇²(μ·c), ∇² by forward differences of the exact path Jacobian.
 
 // Index loops mirror the equations (several arrays indexed together).
 #![allow(clippy::needless_range_loop)]
@@ -42,6 +50,11 @@ struct PhaseLayout {
     defect_row: usize,
     path_row: usize,
     path_pts: Vec<usize>,
+    /// Interior path points: (segment, interpolation weights of its points 2k, 2k+1, 2k+2).
+    qpts: Vec<(usize, [f64; 3])>,
+    /// Path constraints bounded at the interior points.
+    qrows: Vec<usize>,
+    qpath_row: usize,
     link_row: Option<usize>,
     spx: Vec<bool>,
     spu: Vec<bool>,
@@ -67,6 +80,10 @@ struct PointData {
     c: Vec<f64>,
     ca: Vec<f64>,
     cb: Vec<f64>,
+    /// Path constraints and their Jacobians at the interior path points.
+    qc: Vec<f64>,
+    qca: Vec<f64>,
+    qcb: Vec<f64>,
 }
 
 /// Layout of an event function.
@@ -236,6 +253,43 @@ impl<'a> Transcription<'a> {
                 t += s;
             }
             tau.push(1.0);
+            if ph
+                .path_interior_fractions
+                .iter()
+                .any(|t| !(t.is_finite() && *t > 0.0 && *t < 1.0))
+            {
+                return Err(OcpError::Invalid(name(
+                    "path_interior_fractions must lie in (0, 1)",
+                )));
+            }
+            let qpts: Vec<(usize, [f64; 3])> = if np == 0 {
+                vec![]
+            } else {
+                (0..ns)
+                    .flat_map(|k| {
+                        ph.path_interior_fractions.iter().map(move |&t| {
+                            (
+                                k,
+                                [
+                                    (1.0 - t) * (1.0 - 2.0 * t),
+                                    4.0 * t * (1.0 - t),
+                                    t * (2.0 * t - 1.0),
+                                ],
+                            )
+                        })
+                    })
+                    .collect()
+            };
+            if !ph.path_interior_rows.is_empty() && ph.path_interior_rows.len() != np {
+                return Err(OcpError::Invalid(name(&format!(
+                    "path_interior_rows has {} flags for {np} path constraints",
+                    ph.path_interior_rows.len()
+                ))));
+            }
+            let qrows: Vec<usize> = (0..np)
+                .filter(|&i| ph.path_interior_rows.get(i).copied().unwrap_or(true))
+                .collect();
+            let qpts = if qrows.is_empty() { vec![] } else { qpts };
             let path_pts: Vec<usize> = if np == 0 {
                 vec![]
             } else if ph.path_at_midpoints {
@@ -256,6 +310,9 @@ impl<'a> Transcription<'a> {
                 defect_row: 0,
                 path_row: 0,
                 path_pts,
+                qpts,
+                qrows,
+                qpath_row: 0,
                 link_row: None,
                 spx,
                 spu,
@@ -284,6 +341,8 @@ impl<'a> Transcription<'a> {
             row += 2 * l.nx * ocp.phases[p].mesh.len();
             l.path_row = row;
             row += l.np * l.path_pts.len();
+            l.qpath_row = row;
+            row += l.qrows.len() * l.qpts.len();
             if p > 0 && ocp.phases[p].link_to_previous {
                 l.link_row = Some(row);
                 row += l.nx;
@@ -354,6 +413,9 @@ impl<'a> Transcription<'a> {
                 c: vec![0.0; l.npts * l.np],
                 ca: vec![0.0; l.npts * l.np * l.nx],
                 cb: vec![0.0; l.npts * l.np * l.nu],
+                qc: vec![0.0; l.qpts.len() * l.np],
+                qca: vec![0.0; l.qpts.len() * l.np * l.nx],
+                qcb: vec![0.0; l.qpts.len() * l.np * l.nu],
             })
             .collect();
         let mut st = Vec::new();
@@ -366,6 +428,13 @@ impl<'a> Transcription<'a> {
             for j in 0..l.npts {
                 let mut vars: Vec<usize> = (0..l.nv).map(|k| l.off + j * l.nv + k).collect();
                 vars.push(l.t_var);
+                shapes.push(HessianBlockShape {
+                    vars,
+                    convex: false,
+                });
+            }
+            for &(k, _) in &l.qpts {
+                let vars: Vec<usize> = (0..3 * l.nv).map(|q| l.off + 2 * k * l.nv + q).collect();
                 shapes.push(HessianBlockShape {
                     vars,
                     convex: false,
@@ -509,6 +578,51 @@ impl<'a> Transcription<'a> {
         Ok(())
     }
 
+    /// Physical state and control at an interior path point of segment `k` (weights `w` of
+    /// its points 2k, 2k+1, 2k+2).
+    fn interpolated_point(
+        &self,
+        p: usize,
+        x: &[f64],
+        k: usize,
+        w: &[f64; 3],
+        xs: &mut [f64],
+        us: &mut [f64],
+    ) {
+        let l = &self.layout[p];
+        let ph = &self.ocp.phases[p];
+        xs.iter_mut().for_each(|v| *v = 0.0);
+        us.iter_mut().for_each(|v| *v = 0.0);
+        for (a, wa) in w.iter().enumerate() {
+            let j = 2 * k + a;
+            for (i, s) in ph.state_scaling.iter().enumerate() {
+                xs[i] += wa * s.to_physical(x[l.xv(j, i)]);
+            }
+            for (i, s) in ph.control_scaling.iter().enumerate() {
+                us[i] += wa * s.to_physical(x[l.uv(j, i)]);
+            }
+        }
+    }
+
+    /// Path constraints alone at one (interpolated) point.
+    fn eval_path(
+        &self,
+        p: usize,
+        xs: &[f64],
+        us: &[f64],
+        c: &mut [f64],
+        ca: &mut [f64],
+        cb: &mut [f64],
+    ) -> std::result::Result<(), EvalError> {
+        self.ocp.phases[p].dynamics.path(xs, us, c, ca, cb)?;
+        if !(c.iter().chain(ca.iter()).chain(cb.iter())).all(|v| v.is_finite()) {
+            return Err(EvalError::new(format!(
+                "non-finite path constraint at an interior point of phase {p}"
+            )));
+        }
+        Ok(())
+    }
+
     fn event_values(&self, el: &EventLayout, x: &[f64]) -> Vec<f64> {
         el.vars
             .iter()
@@ -545,6 +659,14 @@ impl<'a> Transcription<'a> {
                     } else {
                         self.eval_point(p, &xs, &us, f, a, b, dummy_c, &mut [], &mut [])?;
                     }
+                }
+                for (qi, (k, w)) in l.qpts.iter().enumerate() {
+                    self.interpolated_point(p, x, *k, w, &mut xs, &mut us);
+                    let np = l.np;
+                    let c = &mut dd.qc[qi * np..(qi + 1) * np];
+                    let ca = &mut dd.qca[qi * np * l.nx..(qi + 1) * np * l.nx];
+                    let cb = &mut dd.qcb[qi * np * l.nu..(qi + 1) * np * l.nu];
+                    self.eval_path(p, &xs, &us, c, ca, cb)?;
                 }
             }
             Ok(())
@@ -677,6 +799,28 @@ impl<'a> Transcription<'a> {
                     for q in 0..nu {
                         if l.cpu[i * nu + q] {
                             emit(r, l.uv(j, q), d.cb[j * np * nu + i * nu + q] * su[q] / ps);
+                        }
+                    }
+                }
+            }
+            let nq = l.qrows.len();
+            for (qi, (k, w)) in l.qpts.iter().enumerate() {
+                for (ii, &i) in l.qrows.iter().enumerate() {
+                    let r = l.qpath_row + qi * nq + ii;
+                    let ps = ph.path_scale[i];
+                    for (a, wa) in w.iter().enumerate() {
+                        let j = 2 * k + a;
+                        for q in 0..nx {
+                            if l.cpx[i * nx + q] {
+                                let v = d.qca[qi * np * nx + i * nx + q];
+                                emit(r, l.xv(j, q), wa * v * sx[q] / ps);
+                            }
+                        }
+                        for q in 0..nu {
+                            if l.cpu[i * nu + q] {
+                                let v = d.qcb[qi * np * nu + i * nu + q];
+                                emit(r, l.uv(j, q), wa * v * su[q] / ps);
+                            }
                         }
                     }
                 }
@@ -963,6 +1107,13 @@ impl Nlp for Transcription<'_> {
                     upper[l.path_row + pi * l.np + i] = ph.path_upper[i] / ph.path_scale[i];
                 }
             }
+            let nq = l.qrows.len();
+            for qi in 0..l.qpts.len() {
+                for (ii, &i) in l.qrows.iter().enumerate() {
+                    lower[l.qpath_row + qi * nq + ii] = ph.path_lower[i] / ph.path_scale[i];
+                    upper[l.qpath_row + qi * nq + ii] = ph.path_upper[i] / ph.path_scale[i];
+                }
+            }
         }
         for (e, el) in self.events.iter().enumerate() {
             let ev = &self.ocp.events[e];
@@ -1005,6 +1156,12 @@ impl Nlp for Transcription<'_> {
             for (pi, &j) in l.path_pts.iter().enumerate() {
                 for i in 0..l.np {
                     g[l.path_row + pi * l.np + i] = d.c[j * l.np + i] / ph.path_scale[i];
+                }
+            }
+            let nq = l.qrows.len();
+            for qi in 0..l.qpts.len() {
+                for (ii, &i) in l.qrows.iter().enumerate() {
+                    g[l.qpath_row + qi * nq + ii] = d.qc[qi * l.np + i] / ph.path_scale[i];
                 }
             }
             if let Some(lr) = l.link_row {
@@ -1167,6 +1324,63 @@ impl Nlp for Transcription<'_> {
                     }
                 }
                 symmetrise(blk, k);
+            }
+            // interior path points: (w wᵀ) ⊗ ∇²(μ·c) over the segment's three points
+            let zero_w = vec![0.0; nx];
+            let mut hq = vec![0.0; nv * nv];
+            for (qi, (seg, wq)) in l.qpts.iter().enumerate() {
+                let blk = &mut blocks[bi];
+                bi += 1;
+                blk.iter_mut().for_each(|v| *v = 0.0);
+                let nq = l.qrows.len();
+                let mut mq = vec![0.0; np];
+                for (ii, &i) in l.qrows.iter().enumerate() {
+                    mq[i] = lambda[l.qpath_row + qi * nq + ii] / ph.path_scale[i];
+                }
+                if mq.iter().all(|v| *v == 0.0) {
+                    continue;
+                }
+                grad_of(
+                    &a,
+                    &b,
+                    &d.qca[qi * np * nx..(qi + 1) * np * nx],
+                    &d.qcb[qi * np * nu..(qi + 1) * np * nu],
+                    &zero_w,
+                    &mq,
+                    &mut gf0,
+                    &mut gc0,
+                );
+                self.interpolated_point(p, x, *seg, wq, &mut xs, &mut us);
+                for q in 0..nv {
+                    let step = delta * sc[q];
+                    if q < nx {
+                        xs[q] += step;
+                    } else {
+                        us[q - nx] += step;
+                    }
+                    let r = self.eval_path(p, &xs, &us, &mut c, &mut ca, &mut cb);
+                    if q < nx {
+                        xs[q] -= step;
+                    } else {
+                        us[q - nx] -= step;
+                    }
+                    r?;
+                    grad_of(&a, &b, &ca, &cb, &zero_w, &mq, &mut gf1, &mut gc1);
+                    for r2 in 0..nv {
+                        hq[q * nv + r2] = (gc1[r2] - gc0[r2]) / delta;
+                    }
+                }
+                let kk = 3 * nv;
+                for (ia, wa) in wq.iter().enumerate() {
+                    for (ib, wb) in wq.iter().enumerate() {
+                        for q in 0..nv {
+                            for r2 in 0..nv {
+                                blk[(ia * nv + q) * kk + ib * nv + r2] = wa * wb * hq[q * nv + r2];
+                            }
+                        }
+                    }
+                }
+                symmetrise(blk, kk);
             }
         }
         for (e, el) in self.events.iter().enumerate() {

@@ -380,6 +380,16 @@ pub(crate) fn assemble(
             ph.control_smoothing = opts.attitude_regularisation;
         }
         let (lo, hi, sc) = rp.path_bounds();
+        if !lo.is_empty() {
+            // load peaks fall between the collocation points (seed 001's limits must hold on
+            // the flown trajectory): also bound the interpolants at the segment quarters
+            ph.path_interior_fractions = vec![0.25, 0.75];
+            ph.path_interior_rows = rp
+                .rows()
+                .iter()
+                .map(|r| *r != super::phase::PathRow::UnitAttitude)
+                .collect();
+        }
         ph.path_lower = lo;
         ph.path_upper = hi;
         ph.path_scale = sc;
