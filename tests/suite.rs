@@ -3,6 +3,7 @@
 
 mod bad_input;
 mod batch;
+mod batch_polish;
 mod cli_fit_parquet;
 mod cli_fit_query;
 mod cli_fqa;
@@ -11,13 +12,16 @@ mod dynamics_jacobian;
 mod recovery_checks;
 mod recovery_drl;
 mod recovery_rtls;
+mod recovery_warm;
 mod report;
 mod study_fit;
+mod study_polish;
 mod study_run;
 mod val_aero;
 mod val_atmosphere;
 mod val_earth;
 mod val_integrators;
+mod val_ipm;
 mod val_landing;
 mod val_nlp;
 mod val_ocp;

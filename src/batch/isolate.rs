@@ -90,17 +90,43 @@ pub(crate) fn attempt<S: SampleSolver>(
     neighbours: &[&S::Record],
     budget: Duration,
 ) -> Option<JournalEntry<S::Record>> {
-    let start = Instant::now();
-    let deadline = start + budget;
-    QUIET.with(|q| q.set(true));
-    LAST_PANIC.with(|m| m.borrow_mut().take());
-    let out = std::panic::catch_unwind(AssertUnwindSafe(|| {
+    contained::<S::Record>(sample, round, None, budget, |deadline| {
         if round == 0 {
             Some(solver.solve(sample, None, deadline))
         } else {
             solver.retry(sample, neighbours, round, deadline)
         }
-    }));
+    })
+}
+
+/// A polishing attempt of `sample` (journaled as round `round`), warm-started from the
+/// neighbour record `from`, contained.
+pub(crate) fn polish_attempt<S: SampleSolver>(
+    solver: &S,
+    sample: &Sample,
+    round: usize,
+    from: &S::Record,
+    budget: Duration,
+) -> Option<JournalEntry<S::Record>> {
+    let from_id = from.id();
+    contained::<S::Record>(sample, round, Some(from_id), budget, |deadline| {
+        Some(solver.solve(sample, Some(from), deadline))
+    })
+}
+
+/// Run `f` (given the deadline) under `catch_unwind` and the budget, making the journal entry.
+fn contained<R: BatchRecord>(
+    sample: &Sample,
+    round: usize,
+    polish_from: Option<usize>,
+    budget: Duration,
+    f: impl FnOnce(Instant) -> Option<R>,
+) -> Option<JournalEntry<R>> {
+    let start = Instant::now();
+    let deadline = start + budget;
+    QUIET.with(|q| q.set(true));
+    LAST_PANIC.with(|m| m.borrow_mut().take());
+    let out = std::panic::catch_unwind(AssertUnwindSafe(|| f(deadline)));
     QUIET.with(|q| q.set(false));
     let elapsed = start.elapsed();
     let elapsed_s = elapsed.as_secs_f64();
@@ -112,10 +138,10 @@ pub(crate) fn attempt<S: SampleSolver>(
             let msg = LAST_PANIC
                 .with(|m| m.borrow_mut().take())
                 .unwrap_or_else(|| payload_text(payload.as_ref()));
-            S::Record::failed(id, STATUS_PANIC, &format!("panicked: {msg}"))
+            R::failed(id, STATUS_PANIC, &format!("panicked: {msg}"))
         }
         Ok(None) => return None,
-        Ok(Some(rec)) if rec.id() != id => S::Record::failed(
+        Ok(Some(rec)) if rec.id() != id => R::failed(
             id,
             STATUS_INVALID,
             &format!(
@@ -130,7 +156,7 @@ pub(crate) fn attempt<S: SampleSolver>(
                     rec.note_over_budget(elapsed_s, budget_s);
                     rec
                 } else {
-                    S::Record::failed(
+                    R::failed(
                         id,
                         STATUS_TIME_BUDGET,
                         &format!(
@@ -149,6 +175,7 @@ pub(crate) fn attempt<S: SampleSolver>(
         round,
         elapsed_s,
         over_budget,
+        polish_from,
         record,
     })
 }

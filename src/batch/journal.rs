@@ -93,8 +93,19 @@ pub struct JournalEntry<R> {
     /// A success that returned after its deadline.
     #[serde(default)]
     pub over_budget: bool,
+    /// A polishing attempt ([`super`], "Polishing"): the id of the neighbour it was
+    /// warm-started from; `None` for the solves and retries of the rounds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub polish_from: Option<usize>,
     /// The record.
     pub record: R,
+}
+
+impl<R> JournalEntry<R> {
+    /// Whether the entry is a polishing attempt.
+    pub fn is_polish(&self) -> bool {
+        self.polish_from.is_some()
+    }
 }
 
 /// The journal's content on load.
@@ -282,16 +293,52 @@ pub(crate) fn check_meta(dir: &Path, ours: &StudyMeta, found: &StudyMeta) -> Res
     Ok(())
 }
 
-/// The best entry of each id: the first success, else the failure of the latest round
-/// (the latest in file order among equals). Also returns the number of duplicate entries
-/// (same id and round).
+/// The best entry of each id.
+///
+/// First the *pre-polish* rule over the entries of the rounds ([`pre_polish_entries`]): the
+/// first success, else the failure of the latest round (the latest in file order among
+/// equals). Then the polishing attempts of the id, in the order of their neighbour id (file
+/// order among repeats), each replacing the current best when it is
+/// [`BatchRecord::better_than`] it. The result depends on the set of entries only, not on
+/// their order in the file (which depends on the scheduling), except for exact repeats.
+/// Also returns the number of duplicate entries (same id and round, or same id and polishing
+/// neighbour).
 pub(crate) fn best_entries<R: BatchRecord>(
+    entries: &[JournalEntry<R>],
+) -> (BTreeMap<usize, &JournalEntry<R>>, usize) {
+    let (mut best, mut duplicates) = pre_polish_entries(entries);
+    let mut polish: BTreeMap<(usize, usize), &JournalEntry<R>> = BTreeMap::new();
+    for e in entries {
+        if let Some(from) = e.polish_from {
+            match polish.entry((e.id, from)) {
+                std::collections::btree_map::Entry::Occupied(_) => duplicates += 1,
+                std::collections::btree_map::Entry::Vacant(v) => {
+                    v.insert(e);
+                }
+            }
+        }
+    }
+    for ((id, _), e) in polish {
+        match best.get(&id) {
+            Some(b) if !e.record.better_than(&b.record) => {}
+            _ => {
+                best.insert(id, e);
+            }
+        }
+    }
+    (best, duplicates)
+}
+
+/// The best entry of each id among the entries of the rounds (polishing attempts left out):
+/// the first success, else the failure of the latest round (the latest in file order among
+/// equals). Also returns the number of duplicate entries (same id and round).
+pub(crate) fn pre_polish_entries<R: BatchRecord>(
     entries: &[JournalEntry<R>],
 ) -> (BTreeMap<usize, &JournalEntry<R>>, usize) {
     let mut best: BTreeMap<usize, &JournalEntry<R>> = BTreeMap::new();
     let mut seen = std::collections::BTreeSet::new();
     let mut duplicates = 0;
-    for e in entries {
+    for e in entries.iter().filter(|e| !e.is_polish()) {
         if !seen.insert((e.id, e.round)) {
             duplicates += 1;
         }
@@ -386,6 +433,7 @@ mod tests {
             round,
             elapsed_s: 0.0,
             over_budget: false,
+            polish_from: None,
             record: R { id, ok },
         };
         serde_json::to_string(&e).unwrap() + "\n"
@@ -428,6 +476,54 @@ mod tests {
         assert!(best[&3].record.ok);
         assert_eq!(best[&4].round, 1);
         assert_eq!(dup, 1);
+    }
+
+    fn polish_line(id: usize, from: usize, ok: bool) -> JournalEntry<R> {
+        JournalEntry {
+            id,
+            round: 3,
+            elapsed_s: 0.0,
+            over_budget: false,
+            polish_from: Some(from),
+            record: R { id, ok },
+        }
+    }
+
+    /// Polishing entries replace a record only when better, whatever their file order, and
+    /// do not count as rounds.
+    #[test]
+    fn polish_entries_replace_only_when_better_in_any_order() {
+        let text = line(1, 0, true) + &line(2, 0, false) + &line(3, 0, false);
+        let (mut l, _, _) = parse::<R>(Path::new("j"), text.as_bytes()).unwrap();
+        let mut extra = [
+            polish_line(1, 2, false),
+            polish_line(2, 3, false),
+            polish_line(2, 1, true),
+            polish_line(3, 1, false),
+        ];
+        for order in 0..2 {
+            if order == 1 {
+                extra.reverse();
+            }
+            let mut all = l.entries.clone();
+            all.extend(extra.iter().cloned());
+            let (best, dup) = best_entries(&all);
+            assert_eq!(dup, 0);
+            // a failed polish does not replace a success
+            assert_eq!(best[&1].polish_from, None);
+            // a successful polish replaces a failure
+            assert_eq!(best[&2].polish_from, Some(1));
+            // a failure stays the pre-polish failure when no polish is better
+            assert_eq!(best[&3].polish_from, None);
+            let (pre, _) = pre_polish_entries(&all);
+            assert!(pre.values().all(|e| !e.is_polish()));
+            assert!(!pre[&2].record.ok);
+        }
+        l.entries.push(polish_line(2, 1, true));
+        l.entries.push(polish_line(2, 1, true));
+        assert_eq!(best_entries(&l.entries).1, 1);
+        // the JSON line of a round's entry has no polish_from key
+        assert!(!line(1, 0, true).contains("polish_from"));
     }
 
     #[test]

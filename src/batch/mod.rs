@@ -10,7 +10,8 @@
 //!   of the whole line, `flush`, `sync_data`, under a mutex) *before* the attempt counts as
 //!   done; it is the only source of truth;
 //! - `solutions.csv` (one row per solved id, sorted) and `trajectories/<id>.csv`, rewritten
-//!   atomically (temporary file, fsync, rename) from the journal at the end of every run.
+//!   atomically (temporary file, fsync, rename) from the journal at the end of every run;
+//! - `polish.json` — the report of the polishing pass (below), when it is enabled.
 //!
 //! # Rounds, retries and determinism
 //!
@@ -43,6 +44,25 @@
 //! journal does (then nothing could be recorded), or a record that would not read back from
 //! JSON (a programmer bug, e.g. a NaN `f64`: store such values as `Option<f64>`).
 //!
+//! # Polishing
+//!
+//! Local optimisers land in different local optima from different first guesses, which makes
+//! the recorded field kinked and noisy. With [`BatchOptions::polish_neighbours`] `k > 0`, a
+//! polishing round follows the retry rounds: every sample of the share with a record is
+//! re-solved with [`SampleSolver::solve`] warm-started from each of its `k` nearest
+//! *successful* neighbours (same distance and tie rule as the retries; the sample itself
+//! excluded), the neighbours and their records being the **pre-polish** final records (the
+//! rounds' entries only). Each attempt is journaled with its neighbour's id
+//! ([`JournalEntry::polish_from`]), so an interrupted polish resumes without redoing an
+//! attempt, and since the pre-polish records do not change once the rounds are over, the
+//! attempts — and for a deterministic solver their results — do not depend on the number of
+//! jobs or on interruptions. The final record of an id ([`final_records`], `solutions.csv`, the
+//! trajectories) is its pre-polish record, replaced by a polishing result only when that is
+//! [`BatchRecord::better_than`] it (polishing results taken in the order of their neighbour
+//! ids), so polishing never makes a record worse. `polish.json` ([`POLISH_FILE`],
+//! [`PolishSummary`]) reports the attempts, how many ids improved and by how much (in
+//! [`BatchRecord::score`]'s unit). Sharded runs polish from their own share's neighbours only.
+//!
 //! # Sharding
 //!
 //! `--shard K/N` (K in 1..=N) solves the ids with `id mod N = K − 1` into its own folder
@@ -68,13 +88,14 @@ pub use bench::{bench_scaling, format_scaling, ScalingPoint};
 pub use journal::{fingerprint, study_fingerprint, JournalEntry, StudyMeta};
 
 /// The final record of every id in the study folder `dir` (the first success, else the latest
-/// failure), sorted by id; an empty list when the folder has no journal.
+/// failure, replaced by a better polishing result: see "Polishing" above), sorted by id; an
+/// empty list when the folder has no journal.
 pub fn final_records<R: BatchRecord>(dir: &std::path::Path) -> Result<Vec<R>> {
     let loaded = journal::read_journal::<R>(dir)?;
     let (best, _) = journal::best_entries(&loaded.entries);
     Ok(best.into_values().map(|e| e.record.clone()).collect())
 }
-pub use pool::{run_batch, BatchSummary};
+pub use pool::{run_batch, BatchSummary, PolishImprovement, PolishSummary};
 pub use shard::{merge, MergeSummary, Shard};
 
 /// File name of the journal inside a study folder.
@@ -87,6 +108,8 @@ pub const SOLUTIONS_FILE: &str = "solutions.csv";
 pub const TRAJECTORIES_PARQUET: &str = "trajectories.parquet";
 /// Folder of the per-sample trajectories.
 pub const TRAJECTORY_DIR: &str = "trajectories";
+/// File name of the polishing report ([`PolishSummary`] as JSON).
+pub const POLISH_FILE: &str = "polish.json";
 /// Status written by the batch for a solve that panicked.
 pub const STATUS_PANIC: &str = "panic";
 /// Status written by the batch for a failed solve that ran past its time budget.
@@ -116,6 +139,21 @@ pub trait BatchRecord: Serialize + DeserializeOwned + Clone + Send + Sync {
     /// Called on a *successful* record that returned after its deadline (default: nothing);
     /// a record may keep the fact in a column.
     fn note_over_budget(&mut self, _elapsed_s: f64, _budget_s: f64) {}
+    /// Whether this record is a strictly better outcome than `other` of the same sample
+    /// (the polishing pass keeps a re-solve only then). It must be irreflexive and should
+    /// ignore round-off differences. Default: a success beats a failure.
+    fn better_than(&self, other: &Self) -> bool {
+        self.is_success() && !other.is_success()
+    }
+    /// The figure of merit [`Self::better_than`] compares, for the polishing report (larger is
+    /// better; `None` when the record has none, e.g. a failure). Default: none.
+    fn score(&self) -> Option<f64> {
+        None
+    }
+    /// The unit of [`Self::score`], for the polishing report (default: empty).
+    fn score_unit() -> &'static str {
+        ""
+    }
 }
 
 /// One solve of the batch. Implementations must be callable from several threads at once.
@@ -162,6 +200,9 @@ pub struct BatchOptions {
     pub retries: usize,
     /// Number of nearest solved neighbours passed to a retry.
     pub neighbours: usize,
+    /// Polishing round after the retries: warm-start re-solves of every sample from this many
+    /// nearest solved neighbours (0 = no polishing; see the module docs).
+    pub polish_neighbours: usize,
     /// Show a progress bar on stderr (only when stderr is a terminal).
     pub progress: bool,
     /// Set it to stop the batch: running solves finish and are journaled, no new one starts
@@ -177,6 +218,7 @@ impl Default for BatchOptions {
             time_budget_s: 60.0,
             retries: 2,
             neighbours: 4,
+            polish_neighbours: 0,
             progress: true,
             stop: None,
         }

@@ -12,10 +12,14 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::isolate::{attempt, QuietPanics};
-use super::journal::{best_entries, Journal, StudyMeta};
+use super::isolate::{attempt, polish_attempt, QuietPanics};
+use super::journal::{best_entries, pre_polish_entries, Journal, StudyMeta};
 use super::output::write_outputs;
-use super::{BatchError, BatchOptions, BatchRecord, JournalEntry, Result, Sample, SampleSolver};
+use super::{
+    io_err, BatchError, BatchOptions, BatchRecord, JournalEntry, Result, Sample, SampleSolver,
+    POLISH_FILE,
+};
+use crate::study::design::write_atomic;
 
 /// What a run did and where the share stands.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
@@ -48,6 +52,88 @@ pub struct BatchSummary {
     pub elapsed_s: f64,
     /// Whether the run was stopped before the end.
     pub interrupted: bool,
+    /// The polishing pass (when [`BatchOptions::polish_neighbours`] > 0).
+    pub polish: Option<PolishSummary>,
+}
+
+/// One id whose final record is a polishing result.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct PolishImprovement {
+    /// Sample id.
+    pub id: usize,
+    /// The neighbour whose record warm-started the kept re-solve.
+    pub from: usize,
+    /// [`BatchRecord::score`] of the pre-polish record (`None`: it had none, e.g. a failure).
+    pub before: Option<f64>,
+    /// [`BatchRecord::score`] of the kept polishing result.
+    pub after: Option<f64>,
+}
+
+/// What the polishing pass did (`polish.json`), over the whole journal of the share (a
+/// resumed polish counts the attempts of the earlier runs too).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct PolishSummary {
+    /// Neighbours per sample ([`BatchOptions::polish_neighbours`]).
+    pub neighbours: usize,
+    /// Polishing attempts made by this run.
+    pub attempts: usize,
+    /// Polishing attempts in the journal of the share (this run and earlier ones).
+    pub attempts_total: usize,
+    /// Planned attempts not made yet (an interrupted run).
+    pub pending: usize,
+    /// Ids whose final record is a polishing result (better than the pre-polish one).
+    pub improved: usize,
+    /// Of which ids that had failed before polishing.
+    pub recovered: usize,
+    /// Unit of the improvements ([`BatchRecord::score_unit`]).
+    pub unit: String,
+    /// Sum of the improvements (after − before) of the improved ids with both scores.
+    pub total_improvement: f64,
+    /// The largest improvement (0 when none).
+    pub largest_improvement: f64,
+    /// The id of the largest improvement.
+    pub largest_improvement_id: Option<usize>,
+    /// The improved ids, sorted.
+    pub improved_ids: Vec<usize>,
+    /// Per improved id: the neighbour, the score before and after.
+    pub improvements: Vec<PolishImprovement>,
+    /// Wall-clock time of this run's polishing attempts, s.
+    pub elapsed_s: f64,
+}
+
+impl std::fmt::Display for PolishSummary {
+    /// e.g. `polish (4 neighbours): 48 attempts, 3 improved (total 12.30 kg, largest 8.10 kg
+    /// at id 5), 0 pending`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let u = if self.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.unit)
+        };
+        write!(
+            f,
+            "polish ({} neighbours): {} attempts ({} in the journal), {} improved",
+            self.neighbours, self.attempts, self.attempts_total, self.improved
+        )?;
+        if self.improved > 0 {
+            write!(
+                f,
+                " (total {:.2}{u}, largest {:.2}{u}",
+                self.total_improvement, self.largest_improvement
+            )?;
+            if let Some(id) = self.largest_improvement_id {
+                write!(f, " at id {id}")?;
+            }
+            if self.recovered > 0 {
+                write!(f, "; {} recovered from a failure", self.recovered)?;
+            }
+            write!(f, ")")?;
+        }
+        if self.pending > 0 {
+            write!(f, ", {} pending", self.pending)?;
+        }
+        Ok(())
+    }
 }
 
 impl std::fmt::Display for BatchSummary {
@@ -82,6 +168,9 @@ impl std::fmt::Display for BatchSummary {
         }
         if self.interrupted {
             write!(f, ", interrupted")?;
+        }
+        if let Some(p) = &self.polish {
+            write!(f, "; {p}")?;
         }
         Ok(())
     }
@@ -262,7 +351,7 @@ pub fn run_batch<S: SampleSolver>(
     let states = |entries: &[JournalEntry<S::Record>]| -> BTreeMap<usize, State> {
         let mut by_id: BTreeMap<usize, Vec<&JournalEntry<S::Record>>> =
             share.iter().map(|s| (s.id, Vec::new())).collect();
-        for e in entries {
+        for e in entries.iter().filter(|e| !e.is_polish()) {
             if let Some(v) = by_id.get_mut(&e.id) {
                 v.push(e);
             }
@@ -304,7 +393,7 @@ pub fn run_batch<S: SampleSolver>(
         // Warm-start candidates: successes of earlier rounds only (determinism).
         let cands: Vec<(usize, [f64; 3], &S::Record)> = entries
             .iter()
-            .filter(|e| e.round < round && e.record.is_success())
+            .filter(|e| !e.is_polish() && e.round < round && e.record.is_success())
             .fold(BTreeMap::new(), |mut m, e| {
                 // One per id (the first success), sorted by id.
                 m.entry(e.id).or_insert((units[e.id], &e.record));
@@ -374,6 +463,67 @@ pub fn run_batch<S: SampleSolver>(
             .count();
         entries.extend(fresh);
     }
+    let polish_round = opts.retries + 1;
+    let mut polish_run = (0, 0.0);
+    if opts.polish_neighbours > 0 && !stop.load(Ordering::SeqCst) {
+        let t_polish = Instant::now();
+        let (tasks, neigh) = polish_plan(&entries, &share, &units, opts.polish_neighbours);
+        let bar = progress_bar(show, tasks.len(), "polish".to_string());
+        let kept = AtomicUsize::new(0);
+        let fresh: Mutex<Vec<JournalEntry<S::Record>>> = Mutex::new(Vec::new());
+        // the best record so far of each id, to count the improvements live
+        let current: BTreeMap<usize, S::Record> = best_entries(&entries)
+            .0
+            .into_iter()
+            .map(|(id, e)| (id, e.record.clone()))
+            .collect();
+        pool.install(|| {
+            tasks.par_iter().for_each(|(s, from)| {
+                if stop.load(Ordering::SeqCst) {
+                    return;
+                }
+                let Some(entry) = polish_attempt(solver, s, polish_round, &neigh[from], budget)
+                else {
+                    bar.inc(1);
+                    return;
+                };
+                if let Err(e) = journal.append(&entry) {
+                    stop.store(true, Ordering::SeqCst);
+                    journal_error
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .get_or_insert(e);
+                    return;
+                }
+                if current
+                    .get(&s.id)
+                    .is_none_or(|c| entry.record.better_than(c))
+                {
+                    let n = kept.fetch_add(1, Ordering::Relaxed) + 1;
+                    bar.set_message(format!("better {n}"));
+                }
+                bar.inc(1);
+                fresh.lock().unwrap_or_else(|p| p.into_inner()).push(entry);
+            })
+        });
+        if !bar.is_hidden() {
+            let line = format!(
+                "{:>9}: {} attempts, {} better than the record, {:.1} s",
+                bar.prefix(),
+                bar.position(),
+                kept.load(Ordering::Relaxed),
+                bar.elapsed().as_secs_f64()
+            );
+            bar.finish_and_clear();
+            eprintln!("{line}");
+        }
+        let mut fresh = fresh.into_inner().unwrap_or_else(|p| p.into_inner());
+        fresh.sort_by_key(|e| (e.id, e.polish_from));
+        summary.attempts += fresh.len();
+        summary.over_budget += fresh.iter().filter(|e| e.over_budget).count();
+        polish_run = (fresh.len(), t_polish.elapsed().as_secs_f64());
+        entries.extend(fresh);
+    }
     drop(hook);
     summary.interrupted = stop.load(Ordering::SeqCst);
     if let Some(e) = journal_error
@@ -405,8 +555,136 @@ pub fn run_batch<S: SampleSolver>(
     let records: BTreeMap<usize, &S::Record> =
         best.iter().map(|(id, e)| (*id, &e.record)).collect();
     write_outputs(dir, &records)?;
+    if opts.polish_neighbours > 0 {
+        let mut p = polish_summary(&entries, &share, &units, opts.polish_neighbours);
+        p.attempts = polish_run.0;
+        p.elapsed_s = polish_run.1;
+        let path = dir.join(POLISH_FILE);
+        let json = serde_json::to_string_pretty(&p).map_err(|source| BatchError::Serialize {
+            id: usize::MAX,
+            source,
+        })?;
+        write_atomic(&path, format!("{json}\n").as_bytes()).map_err(io_err(&path))?;
+        summary.polish = Some(p);
+    }
     summary.elapsed_s = t0.elapsed().as_secs_f64();
     Ok(summary)
+}
+
+/// The polishing attempts still to make — (sample, neighbour id) pairs, sorted by sample id,
+/// nearest neighbour first — and the neighbours' pre-polish records by id. Every sample of the
+/// share with a pre-polish record gets its `k` nearest successful pre-polish neighbours (itself
+/// excluded); pairs already in the journal are left out.
+#[allow(clippy::type_complexity)]
+fn polish_plan<'s, R: BatchRecord>(
+    entries: &[JournalEntry<R>],
+    share: &[&'s Sample],
+    units: &[[f64; 3]],
+    k: usize,
+) -> (Vec<(&'s Sample, usize)>, BTreeMap<usize, R>) {
+    let planned = polish_pairs(entries, share, units, k);
+    let done: BTreeSet<(usize, usize)> = entries
+        .iter()
+        .filter_map(|e| e.polish_from.map(|f| (e.id, f)))
+        .collect();
+    let (pre, _) = pre_polish_entries(entries);
+    let mut neigh = BTreeMap::new();
+    let mut tasks = Vec::new();
+    for (s, from) in planned {
+        if done.contains(&(s.id, from)) {
+            continue;
+        }
+        if let Some(e) = pre.get(&from) {
+            neigh.entry(from).or_insert_with(|| e.record.clone());
+            tasks.push((s, from));
+        }
+    }
+    (tasks, neigh)
+}
+
+/// Every planned polishing pair (sample, neighbour id) of the share (see [`polish_plan`]).
+fn polish_pairs<'s, R: BatchRecord>(
+    entries: &[JournalEntry<R>],
+    share: &[&'s Sample],
+    units: &[[f64; 3]],
+    k: usize,
+) -> Vec<(&'s Sample, usize)> {
+    let (pre, _) = pre_polish_entries(entries);
+    let cands: Vec<(usize, [f64; 3], &R)> = pre
+        .iter()
+        .filter(|(_, e)| e.record.is_success())
+        .map(|(id, e)| (*id, units[*id], &e.record))
+        .collect();
+    let mut out = Vec::new();
+    for s in share {
+        if !pre.contains_key(&s.id) {
+            continue;
+        }
+        let others: Vec<(usize, [f64; 3], &R)> =
+            cands.iter().filter(|c| c.0 != s.id).cloned().collect();
+        for r in nearest(units[s.id], &others, k) {
+            out.push((*s, r.id()));
+        }
+    }
+    out
+}
+
+/// The polishing report of the share from the journal's entries (all runs).
+fn polish_summary<R: BatchRecord>(
+    entries: &[JournalEntry<R>],
+    share: &[&Sample],
+    units: &[[f64; 3]],
+    k: usize,
+) -> PolishSummary {
+    let in_share: BTreeSet<usize> = share.iter().map(|s| s.id).collect();
+    let done: BTreeSet<(usize, usize)> = entries
+        .iter()
+        .filter(|e| in_share.contains(&e.id))
+        .filter_map(|e| e.polish_from.map(|f| (e.id, f)))
+        .collect();
+    let pending = polish_pairs(entries, share, units, k)
+        .iter()
+        .filter(|(s, f)| !done.contains(&(s.id, *f)))
+        .count();
+    let (pre, _) = pre_polish_entries(entries);
+    let (best, _) = best_entries(entries);
+    let mut p = PolishSummary {
+        neighbours: k,
+        attempts_total: done.len(),
+        pending,
+        unit: R::score_unit().to_string(),
+        ..Default::default()
+    };
+    for (id, e) in &best {
+        let Some(from) = e.polish_from else {
+            continue;
+        };
+        if !in_share.contains(id) {
+            continue;
+        }
+        let before = pre.get(id).and_then(|b| b.record.score());
+        let after = e.record.score();
+        if pre.get(id).is_none_or(|b| !b.record.is_success()) {
+            p.recovered += 1;
+        }
+        if let (Some(b), Some(a)) = (before, after) {
+            let d = a - b;
+            p.total_improvement += d;
+            if p.largest_improvement_id.is_none() || d > p.largest_improvement {
+                p.largest_improvement = d;
+                p.largest_improvement_id = Some(*id);
+            }
+        }
+        p.improved += 1;
+        p.improved_ids.push(*id);
+        p.improvements.push(PolishImprovement {
+            id: *id,
+            from,
+            before,
+            after,
+        });
+    }
+    p
 }
 
 #[cfg(test)]

@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::journal::{best_entries, check_meta, read_journal, JournalEntry, StudyMeta};
+use super::journal::{
+    best_entries, check_meta, pre_polish_entries, read_journal, JournalEntry, StudyMeta,
+};
 use super::output::write_outputs;
 use super::{io_err, BatchError, BatchRecord, Result, JOURNAL_FILE};
 use crate::study::design::write_atomic;
@@ -93,8 +95,9 @@ pub struct MergeSummary {
 }
 
 /// Merge the study folders `dirs` (shards of one study, same fingerprint) into `out`: its
-/// journal holds the best entry of every id, `study.json` the whole study, and `solutions.csv`
-/// and the trajectories are written as by a run. An existing `out` of the same study is merged
+/// journal holds the best entry of the rounds of every id and its polishing attempts,
+/// `study.json` the whole study, and `solutions.csv` and the trajectories are written as by a
+/// run. An existing `out` of the same study is merged
 /// in too; one of another study is refused.
 pub fn merge<R: BatchRecord>(dirs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     if dirs.is_empty() {
@@ -157,8 +160,21 @@ pub fn merge<R: BatchRecord>(dirs: &[PathBuf], out: &Path) -> Result<MergeSummar
         .collect();
 
     std::fs::create_dir_all(out).map_err(io_err(out))?;
+    // The merged journal: the pre-polish best entry of every id and every polishing attempt
+    // (one per id and neighbour), so that a run into the merged folder sees the same
+    // pre-polish records and does not redo a polishing attempt.
+    let (pre, _) = pre_polish_entries(&entries);
+    let mut polish: BTreeMap<(usize, usize), &JournalEntry<R>> = BTreeMap::new();
+    for e in &entries {
+        if let Some(f) = e.polish_from {
+            polish.entry((e.id, f)).or_insert(e);
+        }
+    }
+    let mut kept: Vec<&JournalEntry<R>> = pre.values().copied().collect();
+    kept.extend(polish.values().copied());
+    kept.sort_by_key(|e| (e.id, e.polish_from.is_some(), e.polish_from));
     let mut text = String::new();
-    for e in best.values() {
+    for e in kept {
         text.push_str(
             &serde_json::to_string(e)
                 .map_err(|source| BatchError::Serialize { id: e.id, source })?,

@@ -6,6 +6,9 @@
 //! - [`problem`]: the [`Nlp`] trait (bounds, constraints with a fixed sparse Jacobian pattern,
 //!   block-wise Hessian of the Lagrangian, optional second-order cones).
 //! - [`SqpSolver`] with [`SqpSettings`]; the result [`NlpSolution`] with its [`Status`].
+//! - [`ipm`]: an alternative primal-dual interior-point filter line-search solver
+//!   ([`IpmSolver`], Wächter & Biegler 2006) for problems without cones, selected for the
+//!   optimal-control layer by [`SqpSettings::method`] ([`NlpMethod`]).
 //! - [`check`]: finite-difference checks of a problem's derivatives.
 //! - [`hs`]: Hock–Schittkowski reference problems (bench and tests).
 //!
@@ -13,14 +16,16 @@
 
 pub mod check;
 pub mod hs;
+pub mod ipm;
 pub mod problem;
 mod qp;
 pub mod settings;
 pub mod solution;
 mod sqp;
 
+pub use ipm::{IpmSettings, IpmSolver};
 pub use problem::{EvalError, HessianBlockShape, Nlp, SocConstraint};
-pub use settings::{Convexification, SqpSettings};
+pub use settings::{Convexification, NlpMethod, SqpSettings};
 pub use solution::{NlpSolution, SolveStats, Status};
 pub use sqp::SqpSolver;
 
@@ -57,6 +62,9 @@ pub enum NlpError {
         /// Upper bound.
         upper: f64,
     },
+    /// The problem uses a feature the chosen solver does not support.
+    #[error("unsupported problem: {0}")]
+    Unsupported(String),
     /// A structure entry is out of range.
     #[error("{what} structure entry ({row}, {col}) out of range")]
     Structure {

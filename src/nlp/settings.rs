@@ -9,6 +9,19 @@ pub enum Convexification {
     Mirror,
 }
 
+/// Which NLP solver [`crate::ocp::solve`] uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NlpMethod {
+    /// The trust-region Sℓ1QP ([`crate::nlp::SqpSolver`]).
+    #[default]
+    Sqp,
+    /// The interior-point filter line-search method ([`crate::nlp::IpmSolver`]); it takes
+    /// `max_iterations`, `tol_optimality` (as its scaled KKT tolerance), `tol_feasibility`,
+    /// `verbose` and `deadline` from these settings and ignores the trust-region, penalty,
+    /// convexification and clarabel settings. Problems with second-order cones are rejected.
+    InteriorPoint,
+}
+
 /// Settings of [`crate::nlp::SqpSolver`]. All tolerances apply to the scaled problem.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SqpSettings {
@@ -58,6 +71,8 @@ pub struct SqpSettings {
     /// [`crate::nlp::Status::IterationLimit`] and the message "time budget reached". Default
     /// none.
     pub deadline: Option<std::time::Instant>,
+    /// The NLP solver used by [`crate::ocp::solve`]. Default [`NlpMethod::Sqp`].
+    pub method: NlpMethod,
 }
 
 impl Default for SqpSettings {
@@ -81,6 +96,7 @@ impl Default for SqpSettings {
             qp_iterative_refinement: false,
             verbose: false,
             deadline: None,
+            method: NlpMethod::Sqp,
         }
     }
 }

@@ -28,7 +28,7 @@ pub use problem::{
 pub use solution::{OcpSolution, PhaseSolution};
 pub use transcription::Transcription;
 
-use crate::nlp::{NlpError, SqpSettings, SqpSolver};
+use crate::nlp::{IpmSettings, IpmSolver, NlpError, NlpMethod, SqpSettings, SqpSolver};
 
 /// Errors of the optimal-control layer (malformed problems or guesses).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -49,9 +49,26 @@ pub type Result<T> = std::result::Result<T, OcpError>;
 
 /// Transcribes and solves `ocp` from `guess`. Numerical outcomes (including failures) are in
 /// the solution's status; errors are returned only for malformed input.
+///
+/// The NLP solver is chosen by `settings.method`; the interior-point method takes the
+/// iteration limit, `tol_optimality` (its scaled KKT tolerance), `tol_feasibility`, `verbose`
+/// and `deadline` from `settings`, the rest of its settings at their defaults.
 pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpSolution> {
     let mut tr = Transcription::new(ocp)?;
     let x0 = tr.initial_point(guess)?;
-    let sol = SqpSolver::new(settings.clone()).solve(&mut tr, &x0)?;
+    let sol = match settings.method {
+        NlpMethod::Sqp => SqpSolver::new(settings.clone()).solve(&mut tr, &x0)?,
+        NlpMethod::InteriorPoint => {
+            let ipm = IpmSettings {
+                max_iterations: settings.max_iterations,
+                tol: settings.tol_optimality,
+                tol_feasibility: settings.tol_feasibility,
+                verbose: settings.verbose,
+                deadline: settings.deadline,
+                ..IpmSettings::default()
+            };
+            IpmSolver::new(ipm).solve(&mut tr, &x0)?
+        }
+    };
     Ok(tr.extract(&sol))
 }

@@ -125,6 +125,15 @@ pub struct RecoveryOptions {
     /// DRL only: impose the load limits in the ballistic arc too (seed 001 Table 1 does not;
     /// default false). The RTLS ballistic arc always carries them (Table 1).
     pub loads_in_ballistic_arc: bool,
+    /// Bound the path constraints also at the quarters of every segment, on the interpolants
+    /// ([`crate::ocp::Phase::path_interior_fractions`]): the load peaks fall between the
+    /// collocation points otherwise (DRL nominal: n_x 7.75 g re-propagated against 7.5 g at
+    /// the nodes). Default true.
+    pub interior_path_points: bool,
+    /// Include the angle-of-attack row in the interior points (default true; RTLS false: its
+    /// α is held at the edge of the trimmed table, where the interpolated attitude of a
+    /// turning segment leaves the table and the solve fails).
+    pub interior_path_aoa: bool,
 }
 
 /// The DRL options (the same type as every recovery problem's).
@@ -163,6 +172,8 @@ impl RecoveryOptions {
             warm_restarts: 2,
             margin_problem: true,
             loads_in_ballistic_arc: false,
+            interior_path_points: true,
+            interior_path_aoa: true,
         }
     }
 }
@@ -189,6 +200,7 @@ impl RecoveryOptions {
             aoa_margin_deg: 0.1,
             unit_band: (0.7, 1.3),
             duration_scale_s: 300.0,
+            interior_path_aoa: false,
             ..Self::from_config(cfg)
         };
         o.guidance.glide_aoa_deg = (cfg.constraints.max_aoa_rtls_deg - 0.5).max(0.0);
@@ -380,14 +392,18 @@ pub(crate) fn assemble(
             ph.control_smoothing = opts.attitude_regularisation;
         }
         let (lo, hi, sc) = rp.path_bounds();
-        if !lo.is_empty() {
+        if !lo.is_empty() && opts.interior_path_points {
             // load peaks fall between the collocation points (seed 001's limits must hold on
             // the flown trajectory): also bound the interpolants at the segment quarters
             ph.path_interior_fractions = vec![0.25, 0.75];
             ph.path_interior_rows = rp
                 .rows()
                 .iter()
-                .map(|r| *r != super::phase::PathRow::UnitAttitude)
+                .map(|r| match r {
+                    super::phase::PathRow::UnitAttitude => false,
+                    super::phase::PathRow::CosAoa => opts.interior_path_aoa,
+                    _ => true,
+                })
                 .collect();
         }
         ph.path_lower = lo;
@@ -773,6 +789,8 @@ pub(crate) fn solve_structures(
     let m0 = cfg.vehicle.meco_mass_kg;
     let mut out = RecoverySolution::unsolved(strategy);
     let mut best: Option<(RecoveryProblem, OcpSolution, Assessment)> = None;
+    // every structure's problem and last iterate, for the margin problem
+    let mut tried: Vec<(RecoveryProblem, crate::ocp::OcpGuess)> = Vec::new();
     let mut messages = Vec::new();
     for &structure in &opts.structures {
         let t0 = Instant::now();
@@ -821,6 +839,9 @@ pub(crate) fn solve_structures(
                 kn > kb || (kn == kb && a.landing_mass_kg > ba.landing_mass_kg)
             }
         };
+        if opts.margin_problem {
+            tried.push((prob.clone(), sol.to_guess()));
+        }
         if better {
             best = Some((prob, sol, a));
         }
@@ -842,13 +863,50 @@ pub(crate) fn solve_structures(
         out.min_altitude_m = a.min_altitude_m;
         out.touchdown = a.touchdown;
         out.iterations = sol.iterations;
-        let guess = sol.to_guess();
         out.solution = Some(sol);
         out.phases = prob.phases.clone();
         if !out.feasible && opts.margin_problem {
-            shortfall(cfg, dynm, opts, &prob, &guess, &mut out);
+            // the margin problem of every structure (an unbraked entry may break the load
+            // limits whatever the mass: only the other structure has a shortfall then); the
+            // smallest converged minimum MECO mass is the margin
+            let mut found: Option<(f64, RecoverySolution, RecoveryProblem)> = None;
+            let mut notes = Vec::new();
+            for (p, g) in &tried {
+                let mut cand = out.clone();
+                shortfall(cfg, dynm, opts, p, g, &mut cand);
+                out.iterations = cand.iterations;
+                if cand.min_meco_mass_kg.is_finite() {
+                    let better = found
+                        .as_ref()
+                        .is_none_or(|(m, _, _)| cand.min_meco_mass_kg < *m);
+                    if better {
+                        let mut c = cand;
+                        c.structure = Some(p.structure);
+                        c.phases = p.phases.clone();
+                        found = Some((c.min_meco_mass_kg, c, p.clone()));
+                    }
+                } else {
+                    notes.push(format!(
+                        "{}: {}",
+                        p.structure.as_str(),
+                        cand.message.rsplit("; ").next().unwrap_or("")
+                    ));
+                }
+            }
+            match found {
+                Some((_, mut c, p)) => {
+                    c.iterations = out.iterations;
+                    out = c;
+                    kept = Some(p);
+                }
+                None => {
+                    out.message = format!("{}; {}", out.message, notes.join("; "));
+                }
+            }
         }
-        kept = Some(prob);
+        if kept.is_none() {
+            kept = Some(prob);
+        }
     } else {
         out.message = messages.join("; ");
     }

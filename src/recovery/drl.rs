@@ -39,6 +39,7 @@ use std::sync::Arc;
 use crate::config::{Config, Strategy};
 use crate::dynamics::{RecoveryDynamics, NX};
 use crate::meco::MecoInputs;
+use crate::ocp::OcpGuess;
 
 use super::common::{assemble, solve_structures, PhaseSpec};
 pub use super::common::{
@@ -54,6 +55,39 @@ pub fn build_drl(
     dynm: &Arc<RecoveryDynamics>,
     x0: &[f64; NX],
     guided: &GuidedTrajectory,
+    structure: Structure,
+    opts: &DrlOptions,
+) -> DrlProblem {
+    build_drl_from(cfg, dynm, x0, GuessSource::Guided(guided), structure, opts)
+}
+
+/// Builds the DRL problem of `structure` with a given first guess (a warm start,
+/// [`super::warm`]); positions are scaled about the guess's final position. The guess must
+/// have the structure's phase count (checked by the transcription when solved).
+pub fn build_drl_warm(
+    cfg: &Config,
+    dynm: &Arc<RecoveryDynamics>,
+    x0: &[f64; NX],
+    guess: OcpGuess,
+    structure: Structure,
+    opts: &DrlOptions,
+) -> DrlProblem {
+    build_drl_from(cfg, dynm, x0, GuessSource::Given(guess), structure, opts)
+}
+
+/// Where the first guess of a problem comes from: the guidance law, or given (warm start).
+pub(crate) enum GuessSource<'a, G> {
+    /// Built from a guidance-law trajectory.
+    Guided(&'a G),
+    /// Given as is.
+    Given(OcpGuess),
+}
+
+fn build_drl_from(
+    cfg: &Config,
+    dynm: &Arc<RecoveryDynamics>,
+    x0: &[f64; NX],
+    source: GuessSource<'_, GuidedTrajectory>,
     structure: Structure,
     opts: &DrlOptions,
 ) -> DrlProblem {
@@ -77,7 +111,10 @@ pub fn build_drl(
     let spec = match structure {
         Structure::WithEntryBurn => {
             let ph = [ballistic, entry, aero, landing];
-            let guess = guided.ocp_guess_with_entry_burn(&ph, opts.entry_burn_min_s);
+            let guess = match &source {
+                GuessSource::Guided(g) => g.ocp_guess_with_entry_burn(&ph, opts.entry_burn_min_s),
+                GuessSource::Given(g) => g.clone(),
+            };
             PhaseSpec {
                 phases: ph.to_vec(),
                 guess,
@@ -93,7 +130,10 @@ pub fn build_drl(
         }
         Structure::WithoutEntryBurn => {
             let ph = [ballistic, aero, landing];
-            let guess = guided.ocp_guess_without_entry_burn(&ph);
+            let guess = match &source {
+                GuessSource::Guided(g) => g.ocp_guess_without_entry_burn(&ph),
+                GuessSource::Given(g) => g.clone(),
+            };
             PhaseSpec {
                 phases: ph.to_vec(),
                 guess,
@@ -103,8 +143,19 @@ pub fn build_drl(
             }
         }
     };
-    let rf = guided.phases[3].final_state();
-    let center = [rf[0], rf[1], rf[2]];
+    let center = match &source {
+        GuessSource::Guided(g) => {
+            let rf = g.phases[3].final_state();
+            [rf[0], rf[1], rf[2]]
+        }
+        // the given guess's landing point (the MECO position if it has no samples)
+        GuessSource::Given(g) => g
+            .phases
+            .last()
+            .and_then(|p| p.states.last())
+            .filter(|x| x.len() >= 3)
+            .map_or([x0[0], x0[1], x0[2]], |x| [x[0], x[1], x[2]]),
+    };
     assemble(cfg, dynm, x0, &center, spec, None, opts)
 }
 

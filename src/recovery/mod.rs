@@ -8,6 +8,7 @@
 //! - [`drl`]: the downrange-landing problem and [`drl::solve_drl`].
 //! - [`rtls`]: the return-to-launch-site problem and [`rtls::solve_rtls`]; its boost-back
 //!   first guess is in [`rtls_guess`].
+//! - [`warm`]: warm starts from a solved neighbour ([`solve_recovery_warm`]).
 //!
 //! [`solve_recovery`] dispatches on the strategy of the MECO inputs.
 
@@ -17,6 +18,7 @@ pub mod guess;
 pub mod phase;
 pub mod rtls;
 pub mod rtls_guess;
+pub mod warm;
 
 pub use common::{
     Attempt, DrlOptions, PeakLoads, RecoveryError, RecoveryOptions, RecoveryProblem,
@@ -25,6 +27,7 @@ pub use common::{
 pub use drl::{solve_drl, solve_drl_with};
 pub use phase::{AttitudeMode, PathLimits, PathRow, RecoveryPhase};
 pub use rtls::{solve_rtls, solve_rtls_with};
+pub use warm::{solve_recovery_warm, WarmPhase, WarmStart};
 
 use std::sync::Arc;
 

@@ -43,6 +43,7 @@ use super::common::{
     assemble, burn_delta_v_m_s, solve_structures, PhaseSpec, RecoveryError, RecoveryOptions,
     RecoveryProblem, RecoverySolution, Result, Structure,
 };
+use super::drl::GuessSource;
 use super::guess::GuidedTrajectory;
 use super::phase::{AttitudeMode, PathLimits, RecoveryPhase};
 use super::rtls_guess::{propagate_rtls_guidance, RtlsGuided};
@@ -75,6 +76,31 @@ pub fn build_rtls(
     structure: Structure,
     opts: &RecoveryOptions,
 ) -> RecoveryProblem {
+    build_rtls_from(cfg, dynm, x0, GuessSource::Guided(guided), structure, opts)
+}
+
+/// Builds the RTLS problem of `structure` with a given first guess (a warm start,
+/// [`super::warm`]). The guess must have the structure's phase count (checked by the
+/// transcription when solved).
+pub fn build_rtls_warm(
+    cfg: &Config,
+    dynm: &Arc<RecoveryDynamics>,
+    x0: &[f64; NX],
+    guess: crate::ocp::OcpGuess,
+    structure: Structure,
+    opts: &RecoveryOptions,
+) -> RecoveryProblem {
+    build_rtls_from(cfg, dynm, x0, GuessSource::Given(guess), structure, opts)
+}
+
+fn build_rtls_from(
+    cfg: &Config,
+    dynm: &Arc<RecoveryDynamics>,
+    x0: &[f64; NX],
+    source: GuessSource<'_, RtlsGuided>,
+    structure: Structure,
+    opts: &RecoveryOptions,
+) -> RecoveryProblem {
     let c = &cfg.constraints;
     let limits = PathLimits {
         max_dynamic_pressure_pa: c.max_dynamic_pressure_pa,
@@ -92,14 +118,20 @@ pub fn build_rtls(
     let entry = mk(true, AttitudeMode::Free, Some(limits));
     let aero = mk(false, AttitudeMode::Free, Some(limits));
     let landing = mk(true, AttitudeMode::Free, Some(limits));
-    let bb_guess = GuidedTrajectory::phase_guess(&guided.boostback, &boost);
     let spec = match structure {
         Structure::WithEntryBurn => {
             let ph = [ballistic, entry, aero, landing];
-            let mut guess = guided
-                .descent
-                .ocp_guess_with_entry_burn(&ph, opts.entry_burn_min_s);
-            guess.phases.insert(0, bb_guess);
+            let guess = match &source {
+                GuessSource::Guided(guided) => {
+                    let mut g = guided
+                        .descent
+                        .ocp_guess_with_entry_burn(&ph, opts.entry_burn_min_s);
+                    g.phases
+                        .insert(0, GuidedTrajectory::phase_guess(&guided.boostback, &boost));
+                    g
+                }
+                GuessSource::Given(g) => g.clone(),
+            };
             let mut phases = vec![boost];
             phases.extend(ph);
             PhaseSpec {
@@ -112,8 +144,15 @@ pub fn build_rtls(
         }
         Structure::WithoutEntryBurn => {
             let ph = [ballistic, aero, landing];
-            let mut guess = guided.descent.ocp_guess_without_entry_burn(&ph);
-            guess.phases.insert(0, bb_guess);
+            let guess = match &source {
+                GuessSource::Guided(guided) => {
+                    let mut g = guided.descent.ocp_guess_without_entry_burn(&ph);
+                    g.phases
+                        .insert(0, GuidedTrajectory::phase_guess(&guided.boostback, &boost));
+                    g
+                }
+                GuessSource::Given(g) => g.clone(),
+            };
             let mut phases = vec![boost];
             phases.extend(ph);
             PhaseSpec {

@@ -125,7 +125,15 @@ pub struct SolveRecord {
     /// `trajectories.parquet`.
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub trajectory_csv: String,
+    /// The solution as a warm start for the neighbours' retries and polishing (SPEC §3 batch;
+    /// [`crate::recovery::WarmStart`]); `None` without a solution. Kept in the journal (so a
+    /// resumed run warm-starts from the same data), not a column of `solutions.csv`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warm_start: Option<crate::recovery::WarmStart>,
 }
+
+/// Margin differences below this are round-off for [`SolveRecord::better_than`], kg.
+pub const BETTER_TOLERANCE_KG: f64 = 0.01;
 
 impl SolveRecord {
     /// A record of a sample that produced no solution.
@@ -164,6 +172,15 @@ impl SolveRecord {
     /// the margin is a computed value.
     pub fn has_margin(&self) -> bool {
         self.status == "optimal" && self.margin_kg.is_finite()
+    }
+
+    /// Whether this is a strictly better outcome than `other` (the batch's polishing keeps a
+    /// re-solve only then): feasible beats infeasible, then a computed margin beats none, then
+    /// a margin larger by more than [`BETTER_TOLERANCE_KG`].
+    pub fn better_than(&self, other: &SolveRecord) -> bool {
+        let key = |r: &SolveRecord| (r.feasible, r.has_margin());
+        let (ka, kb) = (key(self), key(other));
+        ka > kb || (ka == kb && ka.1 && self.margin_kg > other.margin_kg + BETTER_TOLERANCE_KG)
     }
 
     /// CSV header for a strategy (units in the names).
@@ -318,6 +335,23 @@ mod tests {
     }
 
     #[test]
+    fn better_than_orders_feasible_margin_and_ignores_round_off() {
+        let mut a = SolveRecord::failed(0, "optimal", "");
+        a.feasible = true;
+        a.margin_kg = 600.0;
+        let mut b = a.clone();
+        b.margin_kg = 600.005; // round-off
+        assert!(!b.better_than(&a) && !a.better_than(&b) && !a.better_than(&a));
+        b.margin_kg = 600.5;
+        assert!(b.better_than(&a) && !a.better_than(&b));
+        let mut c = SolveRecord::failed(0, "optimal", "");
+        c.margin_kg = -20.0; // a computed shortfall
+        assert!(a.better_than(&c) && !c.better_than(&a));
+        let d = SolveRecord::failed(0, "iteration_limit", "");
+        assert!(c.better_than(&d) && !d.better_than(&c) && !d.better_than(&d));
+    }
+
+    #[test]
     fn failed_records_round_trip_through_json_with_nan() {
         let r = SolveRecord::failed(1, "numerical_failure", "QP failed");
         let j = serde_json::to_string(&r).unwrap();
@@ -396,6 +430,15 @@ impl<T: StrategyTag> crate::batch::BatchRecord for Tagged<T> {
     }
     fn trajectory_csv(&self) -> Option<String> {
         (!self.record.trajectory_csv.is_empty()).then(|| self.record.trajectory_csv.clone())
+    }
+    fn better_than(&self, other: &Self) -> bool {
+        self.record.better_than(&other.record)
+    }
+    fn score(&self) -> Option<f64> {
+        self.record.has_margin().then_some(self.record.margin_kg)
+    }
+    fn score_unit() -> &'static str {
+        "kg"
     }
     fn note_over_budget(&mut self, elapsed_s: f64, budget_s: f64) {
         if !self.record.reason.is_empty() {

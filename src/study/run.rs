@@ -6,6 +6,7 @@
 //! DIR/samples.csv|.parquet   the design (SPEC §6 columns)
 //! DIR/study.json, journal.jsonl   the batch's fingerprint and journal (resumable)
 //! DIR/solutions.csv|.parquet      one row per sample (SPEC §5)
+//! DIR/polish.json        the polishing report (`solver.polish_neighbours` > 0)
 //! DIR/surrogate.json     the RBF model of the landing mass with its validation
 //! DIR/fit.json           the fit report (ε, LOOCV and test errors, conditioning)
 //! ```
@@ -53,6 +54,9 @@ pub fn solve_config_text(cfg: &Config, strategy: Strategy) -> String {
     c.maps = Default::default();
     c.study.name = String::new();
     c.study.strategies = vec![strategy];
+    // polishing comes after the rounds and only adds journal entries: a study may be polished
+    // (or polished from more neighbours) by running it again with a larger value
+    c.solver.polish_neighbours = 0;
     c.to_toml_string()
 }
 
@@ -72,6 +76,12 @@ pub fn run_strategy(
     write_atomic(&cpath, cfg.to_toml_string().as_bytes())
         .with_context(|| format!("{}: cannot write", cpath.display()))?;
     let fp = crate::batch::study_fingerprint(&solve_config_text(cfg, strategy), &design.samples);
+    // the polishing pass (`solver.polish_neighbours`), when the caller did not set one
+    let mut opts = opts.clone();
+    if opts.polish_neighbours == 0 {
+        opts.polish_neighbours = cfg.solver.polish_neighbours as usize;
+    }
+    let opts = &opts;
     let (batch, records) = match strategy {
         Strategy::Rtls => {
             let solver = StudySolver::<RtlsTag>::new(cfg)?;

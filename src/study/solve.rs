@@ -8,12 +8,19 @@
 //! * `solver.starts_per_sample` > 1 solves every sample from that many first guesses (the
 //!   guidance-law guess, then the multistart guesses below) within its deadline and keeps the
 //!   best outcome: the recovery problems have several local optima.
-//! * Retries (SPEC §3 "a point is called infeasible only after multistart"; seed 000):
-//!   attempt `k ≥ 1` re-solves from a guess whose guidance-law parameters — the entry-burn
-//!   start altitude and the landing-burn thrust fraction — are the `k`-th point of a seeded
-//!   Latin hypercube over their ranges ([`multistart_guidance`]). Warm starts from the neighbours'
-//!   solutions need the neighbours' trajectories, which records do not carry; the multistart
-//!   is what a retry does.
+//! * Warm starts: a record carries its solution as a [`crate::recovery::WarmStart`]
+//!   ([`SolveRecord::warm_start`]); `solve(sample, Some(neighbour), _)` solves the sample with
+//!   [`crate::recovery::solve_recovery_warm`] from it (the neighbour's structure only; the
+//!   reason notes "warm start from sample N"); a neighbour without a stored solution gives a
+//!   failed record with status [`STATUS_NO_WARM_START`] at once (a cold solve would only
+//!   repeat the sample's first solve). The batch's polishing pass calls it.
+//! * Retries (SPEC §3 "a point is called infeasible only after multistart"; seed 000)
+//!   alternate the two kinds of restart: an odd attempt `k` warm-starts from the
+//!   ((k + 1)/2)-th nearest solved neighbour when there is one with a solution (the nearest
+//!   first: a neighbour's optimum is usually the closest guess there is); every other attempt
+//!   re-solves from a guess whose guidance-law parameters — the entry-burn start altitude and
+//!   the landing-burn thrust fraction — are the `k`-th point of a seeded Latin hypercube over
+//!   their ranges ([`multistart_guidance`]; after the `starts_per_sample` starts of `solve`).
 //! * The record's margin is m_f − m_dry for a feasible solve, and m_MECO − m₀,min when the
 //!   main problem is infeasible and the minimum-MECO-mass problem converged (status `optimal`,
 //!   `feasible` false, SPEC §3); a point where neither converged keeps a NaN margin and counts
@@ -65,6 +72,9 @@ pub fn multistart_guidance(seed: u64, attempt: usize) -> [f64; 2] {
     out
 }
 
+/// Status of a warm-start solve whose neighbour carries no stored solution.
+pub const STATUS_NO_WARM_START: &str = "no_warm_start";
+
 /// Solves the samples of one strategy (`T`).
 pub struct StudySolver<T: StrategyTag> {
     cfg: Config,
@@ -83,12 +93,7 @@ impl<T: StrategyTag> StudySolver<T> {
     }
 
     fn solve_with(&self, sample: &Sample, deadline: Instant, attempt: usize) -> Tagged<T> {
-        let inputs = MecoInputs {
-            strategy: T::STRATEGY,
-            velocity_m_s: sample.velocity_m_s,
-            fpa_deg: sample.fpa_deg,
-            third: sample.third,
-        };
+        let inputs = self.inputs(sample);
         let mut opts = RecoveryOptions::for_strategy(&self.cfg, T::STRATEGY);
         opts.sqp.deadline = Some(deadline);
         if attempt > 0 {
@@ -97,33 +102,89 @@ impl<T: StrategyTag> StudySolver<T> {
             opts.guidance.landing_thrust_fraction = kappa;
         }
         let t0 = Instant::now();
-        let mut rec =
-            match crate::recovery::solve_recovery_with(&self.cfg, &inputs, &self.dynm, &opts) {
-                Ok(sol) => record_of(&self.cfg, sample, &sol),
-                Err(e) => SolveRecord::failed(sample.id, "numerical_failure", &e.to_string()),
-            };
+        let res = crate::recovery::solve_recovery_with(&self.cfg, &inputs, &self.dynm, &opts);
+        let note = (attempt > 0 && self.cfg.solver.starts_per_sample <= 1)
+            .then(|| format!("multistart attempt {attempt}"));
+        Tagged::new(self.finish(sample, res, t0, note))
+    }
+
+    /// Solve `sample` warm-started from the record `warm` of a neighbour (`None` when it has
+    /// no warm start).
+    fn solve_warm(
+        &self,
+        sample: &Sample,
+        warm: &SolveRecord,
+        deadline: Instant,
+    ) -> Option<Tagged<T>> {
+        let ws = warm.warm_start.as_ref()?;
+        let inputs = self.inputs(sample);
+        let mut opts = RecoveryOptions::for_strategy(&self.cfg, T::STRATEGY);
+        opts.sqp.deadline = Some(deadline);
+        let t0 = Instant::now();
+        let res = crate::recovery::solve_recovery_warm(&self.cfg, &inputs, &self.dynm, &opts, ws);
+        let note = Some(format!("warm start from sample {}", warm.id));
+        Some(Tagged::new(self.finish(sample, res, t0, note)))
+    }
+
+    fn inputs(&self, sample: &Sample) -> MecoInputs {
+        MecoInputs {
+            strategy: T::STRATEGY,
+            velocity_m_s: sample.velocity_m_s,
+            fpa_deg: sample.fpa_deg,
+            third: sample.third,
+        }
+    }
+
+    /// The record of a solve started at `t0`, with the sample's inputs and a note appended to
+    /// the reason.
+    fn finish(
+        &self,
+        sample: &Sample,
+        res: crate::recovery::Result<RecoverySolution>,
+        t0: Instant,
+        note: Option<String>,
+    ) -> SolveRecord {
+        let mut rec = match res {
+            Ok(sol) => record_of(&self.cfg, sample, &sol),
+            Err(e) => SolveRecord::failed(sample.id, "numerical_failure", &e.to_string()),
+        };
         rec.id = sample.id;
         rec.kind = sample.kind.as_str().to_string();
         rec.velocity_m_s = sample.velocity_m_s;
         rec.fpa_deg = sample.fpa_deg;
         rec.third = sample.third;
         rec.solve_time_s = t0.elapsed().as_secs_f64();
-        if attempt > 0 && self.cfg.solver.starts_per_sample <= 1 {
-            let note = format!("multistart attempt {attempt}");
+        if let Some(note) = note {
             rec.reason = if rec.reason.is_empty() {
                 note
             } else {
                 format!("{}; {note}", rec.reason)
             };
         }
-        Tagged::new(rec)
+        rec
     }
 }
 
 impl<T: StrategyTag> SampleSolver for StudySolver<T> {
     type Record = Tagged<T>;
 
-    fn solve(&self, sample: &Sample, _warm: Option<&Tagged<T>>, deadline: Instant) -> Tagged<T> {
+    fn solve(&self, sample: &Sample, warm: Option<&Tagged<T>>, deadline: Instant) -> Tagged<T> {
+        if let Some(w) = warm {
+            // a neighbour without a stored solution (e.g. a journal of an older version):
+            // a cold solve would repeat the sample's own first solve, so fail fast
+            return self
+                .solve_warm(sample, &w.record, deadline)
+                .unwrap_or_else(|| {
+                    Tagged::new(SolveRecord::failed(
+                        sample.id,
+                        STATUS_NO_WARM_START,
+                        &format!(
+                            "sample {} has no stored solution to warm-start from",
+                            w.record.id
+                        ),
+                    ))
+                });
+        }
         let starts = self.cfg.solver.starts_per_sample.max(1) as usize;
         let t0 = Instant::now();
         let mut best = self.solve_with(sample, deadline, 0);
@@ -153,10 +214,18 @@ impl<T: StrategyTag> SampleSolver for StudySolver<T> {
     fn retry(
         &self,
         sample: &Sample,
-        _neighbours: &[&Tagged<T>],
+        neighbours: &[&Tagged<T>],
         attempt: usize,
         deadline: Instant,
     ) -> Option<Tagged<T>> {
+        // odd attempts: the ((k + 1)/2)-th nearest neighbour's solution, when there is one
+        if attempt % 2 == 1 {
+            if let Some(w) = neighbours.get((attempt - 1) / 2) {
+                if let Some(r) = self.solve_warm(sample, &w.record, deadline) {
+                    return Some(r);
+                }
+            }
+        }
         // after the starts of `solve`, the next multistart guesses
         let offset = self.cfg.solver.starts_per_sample.max(1) as usize - 1;
         Some(self.solve_with(sample, deadline, attempt + offset))
@@ -196,6 +265,9 @@ pub fn record_of(cfg: &Config, sample: &Sample, sol: &RecoverySolution) -> Solve
     r.feasible = sol.feasible;
     let m0 = cfg.vehicle.meco_mass_kg;
     let dry = cfg.vehicle.dry_mass_kg;
+    if sol.feasible || shortfall {
+        r.warm_start = crate::recovery::WarmStart::from_solution(sol);
+    }
     if sol.feasible {
         r.landing_mass_kg = sol.landing_mass_kg;
         r.propellant_kg = m0 - sol.landing_mass_kg;

@@ -1,0 +1,2049 @@
+//! A primal-dual interior-point method with a filter line search for the sparse [`Nlp`]
+//! (Wächter & Biegler 2006, "On the implementation of an interior-point filter line-search
+//! algorithm for large-scale nonlinear programming", Math. Prog. 106, 25–57; the section
+//! numbers below refer to that paper).
+//!
+//! **Problem form.** Inequality rows get a slack, g_i(x) − s_i = 0 with cl_i ≤ s_i ≤ cu_i;
+//! equality rows (cl_i = cu_i) are kept as g_i(x) − cl_i = 0; rows with both bounds infinite
+//! are ignored; fixed variables (lb_j = ub_j) are removed. With v = (x, s) the barrier problem
+//! (§2.1) is
+//!
+//! ```text
+//!   min φ_μ(v) = f(x) − μ Σ ln(v_j − l_j) − μ Σ ln(u_j − v_j) + κ_d μ Σ (one-sided distances)
+//!   s.t. c(v) = 0,
+//! ```
+//!
+//! solved approximately for a decreasing sequence of μ (monotone Fiacco–McCormick update
+//! (7): μ ← max(tol/10, min(κ_μ μ, μ^θ_μ)) once E_μ ≤ κ_ε μ, §2.1).
+//!
+//! **Step (§2.1, (11)–(13)).** The primal-dual Newton system, with the slack steps
+//! eliminated, is the symmetric quasi-definite-like system
+//!
+//! ```text
+//!   [ W + Σ_x + δ_w I        J_xᵀ        ] [dx]      [ ∇_x φ_μ + J_xᵀ λ            ]
+//!   [ J_x          −diag(q) − δ_c I      ] [dλ]  = − [ c + q ∘ (∇_s φ_μ − λ_I)    ]
+//! ```
+//!
+//! with W = Σ of the problem's Hessian blocks (used exactly, no convexification),
+//! Σ = Z_l/(v−l) + Z_u/(u−v), q_i = 1/(Σ_s,i + δ_w) on inequality rows and 0 on equality rows;
+//! then ds = q ∘ (dλ_I − ∇_s φ_μ + λ_I), dz_l = μ/(v−l) − z_l − Σ_l dv and
+//! dz_u = μ/(u−v) − z_u + Σ_u dv.
+//!
+//! The matrix is equilibrated (symmetric Ruiz scaling, a congruence that keeps the inertia) and
+//! factorised by clarabel's QDLDL: static AMD ordering computed once per solve, numeric
+//! refactorisation per iteration, dynamic regularisation disabled so that the inertia count is
+//! honest. Because the pivot order is static, a floor `constraint_regularisation` on δ_c for the
+//! equality rows keeps the pivots away from zero; iterative refinement against the matrix
+//! without that floor removes most of its effect.
+//!
+//! **Inertia correction (§3.1, Algorithm IC).** δ_w is raised (first 1e-4, then ×100; or from a
+//! third of the last value, then ×8) until the matrix has exactly n_x positive and m negative
+//! eigenvalues; δ_c = 1e-8 μ^¼ when the matrix is singular or has too few negative eigenvalues.
+//! A solve whose refined residual stays above 1e-3 (relative) is retried with a larger δ_w.
+//!
+//! **Line search (§2.2–2.4).** Fraction-to-boundary rule τ = max(0.99, 1 − μ) (15) for the
+//! primal and (separately) the bound-multiplier step; backtracking filter line search on
+//! (θ, φ_μ), θ = ‖c‖₁, with the switching condition (19), the Armijo condition (20), the
+//! sufficient-decrease conditions (18), the filter augmentation (22) and α_min (23); up to
+//! `max_soc` second-order corrections (§2.4) on the first trial step. λ takes the primal step,
+//! the bound multipliers their own, followed by the safeguard (16) with κ_Σ = 1e10.
+//!
+//! **Restoration (simplified §3.3).** When the line search fails, Levenberg–Marquardt steps on
+//! ½‖c(v)‖₂² with the interior scaling D = ρ (1 + 1/(v−l) + 1/(u−v)) (min ½‖c + J d‖² + ½ dᵀDd,
+//! the same sparse factorisation) and the fraction-to-boundary rule reduce the violation until
+//! the point is acceptable to the filter and θ ≤ 0.9 θ at the start of the restoration. When
+//! the violation stalls (less than 1 % decrease over 15 restoration iterations, ρ exploding or
+//! the restoration iteration limit) the solve ends `Infeasible`.
+//!
+//! **Initial point (§3.6).** x is pushed inside its bounds by min(κ₁ max(1, |l|), κ₂ (u − l))
+//! with κ₁ = `bound_push`, κ₂ = `bound_frac`; s = g(x) pushed the same way; z = `bound_mult_init`;
+//! λ from the least-squares estimate (36) (set to 0 when ‖λ‖∞ > 1e3).
+//!
+//! **Termination (§2.1, (5)).** `Optimal` when the scaled optimality error
+//! E₀ = max(‖∇L‖∞/s_d, ‖c‖∞, ‖(V−L)z_l‖∞/s_c, ‖(U−V)z_u‖∞/s_c) ≤ `tol` (s_d, s_c with
+//! s_max = 100, (6)) and the unscaled violation ‖viol(g(x))‖∞ ≤ `tol_feasibility` at the
+//! returned point.
+//!
+//! **Result.** The same [`NlpSolution`] as the SQP: λ with L = f + λᵀg (λ_i > 0 at an active
+//! upper bound), z = z_u − z_l on free variables (0 on fixed ones), `kkt_residual` =
+//! ‖∇f + Jᵀλ + z‖∞ over the free variables, `complementarity` = max |z_j|·dist_j and |λ_i|·dist_i
+//! (distance of x_j, g_i to the bound on the multiplier's side), `constraint_violation` =
+//! ‖viol(g(x))‖∞. `penalty` holds the final barrier parameter μ. Statistics: `iterations` are
+//! IPM plus restoration iterations, `qp_solves` the numeric KKT factorisations, `qp_iterations`
+//! the linear solves (with refinement), `elastic_subproblems` the restoration iterations,
+//! `penalty_resolves` the inertia corrections (factorisations with δ_w > 0), `time_qp_s` the
+//! linear-algebra time.
+//!
+//! Second-order cone constraints are not supported ([`NlpError::Unsupported`]).
+
+// Index loops mirror the equations (several arrays indexed together).
+#![allow(clippy::needless_range_loop)]
+
+use std::time::Instant;
+
+use clarabel::algebra::CscMatrix;
+use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
+
+use super::problem::{HessianBlockShape, Nlp};
+use super::solution::{NlpSolution, SolveStats, Status};
+use super::{NlpError, Result};
+
+/// Settings of [`IpmSolver`]. All tolerances apply to the scaled problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IpmSettings {
+    /// Maximum number of iterations (IPM plus restoration). Default 500.
+    pub max_iterations: usize,
+    /// Tolerance on the scaled optimality error E₀ (IPOPT's `tol`). Default 1e-6.
+    pub tol: f64,
+    /// Maximum unscaled constraint violation ‖viol(g(x))‖∞ at a solution. Default 1e-6.
+    pub tol_feasibility: f64,
+    /// Initial barrier parameter μ₀. Default 0.1.
+    pub mu_init: f64,
+    /// Absolute bound push κ₁ of the starting point. Default 1e-2.
+    pub bound_push: f64,
+    /// Relative bound push κ₂ (fraction of the bound interval). Default 1e-2.
+    pub bound_frac: f64,
+    /// Initial bound multipliers. Default 1.
+    pub bound_mult_init: f64,
+    /// Maximum number of second-order corrections per iteration. Default 4.
+    pub max_soc: usize,
+    /// Floor of the constraint regularisation δ_c on equality rows (removed again by iterative
+    /// refinement). Default 1e-5.
+    pub constraint_regularisation: f64,
+    /// Relative relaxation of all finite bounds of x and of the inequality rows, ε max(1, |b|),
+    /// which gives problems whose constraints force a variable onto its bound (no strict
+    /// interior) an interior; the returned x is projected back onto the original bounds.
+    /// Default 1e-8 (IPOPT's `bound_relax_factor`).
+    pub bound_relax_factor: f64,
+    /// Maximum iterations of one restoration phase. Default 100.
+    pub max_restoration_iterations: usize,
+    /// Print one line per iteration to stderr. Default false.
+    pub verbose: bool,
+    /// Wall-clock deadline: a solve still running at this instant stops with
+    /// [`Status::IterationLimit`] and the message "time budget reached". Default none.
+    pub deadline: Option<Instant>,
+}
+
+impl Default for IpmSettings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 500,
+            tol: 1e-6,
+            tol_feasibility: 1e-6,
+            mu_init: 0.1,
+            bound_push: 1e-2,
+            bound_frac: 1e-2,
+            bound_mult_init: 1.0,
+            max_soc: 4,
+            constraint_regularisation: 1e-5,
+            bound_relax_factor: 1e-8,
+            max_restoration_iterations: 100,
+            verbose: false,
+            deadline: None,
+        }
+    }
+}
+
+/// Interior-point filter line-search solver (see the module documentation).
+#[derive(Debug, Clone, Default)]
+pub struct IpmSolver {
+    /// Settings.
+    pub settings: IpmSettings,
+}
+
+// Algorithm constants (Wächter & Biegler 2006, §2–3, their recommended values).
+const KAPPA_EPS: f64 = 10.0;
+const KAPPA_MU: f64 = 0.2;
+const THETA_MU: f64 = 1.5;
+const TAU_MIN: f64 = 0.99;
+const KAPPA_SIGMA: f64 = 1e10;
+const S_MAX: f64 = 100.0;
+const GAMMA_THETA: f64 = 1e-5;
+const GAMMA_PHI: f64 = 1e-8;
+const DELTA_SW: f64 = 1.0;
+const S_THETA: f64 = 1.1;
+const S_PHI: f64 = 2.3;
+const ETA_PHI: f64 = 1e-8;
+const GAMMA_ALPHA: f64 = 0.05;
+const KAPPA_SOC: f64 = 0.99;
+const KAPPA_D: f64 = 1e-5;
+const KAPPA_RESTO: f64 = 0.9;
+const DW_INIT: f64 = 1e-4;
+const DW_MIN: f64 = 1e-20;
+const DW_MAX: f64 = 1e40;
+const DC_BAR: f64 = 1e-8;
+const NONE: usize = usize::MAX;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Row {
+    Eq,
+    Ineq(usize),
+    Free,
+}
+
+/// Problem data fixed for a solve.
+struct Data {
+    n: usize,
+    m: usize,
+    lb: Vec<f64>,
+    ub: Vec<f64>,
+    cl: Vec<f64>,
+    cu: Vec<f64>,
+    jac: Vec<(usize, usize)>,
+    shapes: Vec<HessianBlockShape>,
+    /// Free variables (not fixed) and their positions (NONE if fixed).
+    free: Vec<usize>,
+    pos: Vec<usize>,
+    rows: Vec<Row>,
+    /// Row of each slack.
+    slack_row: Vec<usize>,
+    nx: usize,
+    nv: usize,
+    /// Bounds of v = (x_free, s).
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+impl Data {
+    fn has_lo(&self, j: usize) -> bool {
+        self.lo[j] > f64::NEG_INFINITY
+    }
+    fn has_hi(&self, j: usize) -> bool {
+        self.hi[j] < f64::INFINITY
+    }
+}
+
+/// Outcome of a numeric factorisation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Factor {
+    /// Factorised; number of positive pivots.
+    Done(usize),
+    /// Zero or non-finite pivot.
+    Singular,
+}
+
+/// The reduced KKT matrix (upper triangle, CSC) and its factorisation.
+struct Kkt {
+    dim: usize,
+    nx: usize,
+    csc: CscMatrix<f64>,
+    all: Vec<usize>,
+    diag: Vec<usize>,
+    jac_slot: Vec<usize>,
+    hess_slot: Vec<Vec<usize>>,
+    base: Vec<f64>,
+    scale: Vec<f64>,
+    scaled: Vec<f64>,
+    fact: QDLDLFactorisation<f64>,
+}
+
+impl Kkt {
+    fn new(d: &Data) -> std::result::Result<Self, String> {
+        let nx = d.nx;
+        let dim = nx + d.m;
+        let mut entries: Vec<(usize, usize)> = (0..dim).map(|i| (i, i)).collect();
+        for &(r, c) in &d.jac {
+            if d.pos[c] != NONE && d.rows[r] != Row::Free {
+                entries.push((d.pos[c], nx + r));
+            }
+        }
+        for s in &d.shapes {
+            for &a in &s.vars {
+                for &b in &s.vars {
+                    let (pa, pb) = (d.pos[a], d.pos[b]);
+                    if pa != NONE && pb != NONE && pa < pb {
+                        entries.push((pa, pb));
+                    }
+                }
+            }
+        }
+        // sort by column, then row
+        entries.sort_unstable_by_key(|&(r, c)| (c, r));
+        entries.dedup();
+        let mut colptr = vec![0usize; dim + 1];
+        let mut rowval = Vec::with_capacity(entries.len());
+        for &(r, c) in &entries {
+            colptr[c + 1] += 1;
+            rowval.push(r);
+        }
+        for c in 0..dim {
+            colptr[c + 1] += colptr[c];
+        }
+        let nnz = rowval.len();
+        let slot = |r: usize, c: usize| -> usize {
+            let (a, b) = (colptr[c], colptr[c + 1]);
+            a + rowval[a..b].binary_search(&r).expect("KKT pattern entry")
+        };
+        let diag: Vec<usize> = (0..dim).map(|i| slot(i, i)).collect();
+        let jac_slot: Vec<usize> = d
+            .jac
+            .iter()
+            .map(|&(r, c)| {
+                if d.pos[c] != NONE && d.rows[r] != Row::Free {
+                    slot(d.pos[c], nx + r)
+                } else {
+                    NONE
+                }
+            })
+            .collect();
+        let hess_slot: Vec<Vec<usize>> = d
+            .shapes
+            .iter()
+            .map(|s| {
+                let mut out = Vec::with_capacity(s.vars.len().pow(2));
+                for &a in &s.vars {
+                    for &b in &s.vars {
+                        let (pa, pb) = (d.pos[a], d.pos[b]);
+                        out.push(if pa != NONE && pb != NONE && pa <= pb {
+                            slot(pa, pb)
+                        } else {
+                            NONE
+                        });
+                    }
+                }
+                out
+            })
+            .collect();
+        let mut nzval = vec![0.0; nnz];
+        for &k in &diag {
+            nzval[k] = 1.0;
+        }
+        let csc = CscMatrix::new(dim, dim, colptr, rowval, nzval);
+        let opts = QDLDLSettings {
+            logical: true,
+            regularize_enable: false,
+            ..QDLDLSettings::default()
+        };
+        let fact = QDLDLFactorisation::new(&csc, Some(opts))
+            .map_err(|e| format!("KKT symbolic factorisation failed: {e}"))?;
+        Ok(Self {
+            dim,
+            nx,
+            csc,
+            all: (0..nnz).collect(),
+            diag,
+            jac_slot,
+            hess_slot,
+            base: vec![0.0; nnz],
+            scale: vec![1.0; dim],
+            scaled: vec![0.0; nnz],
+            fact,
+        })
+    }
+
+    /// Sets the Hessian (or none) and Jacobian part of the matrix.
+    fn set_base(&mut self, blocks: Option<&[Vec<f64>]>, jac: &[f64]) {
+        self.base.iter_mut().for_each(|v| *v = 0.0);
+        if let Some(blocks) = blocks {
+            for (b, slots) in blocks.iter().zip(&self.hess_slot) {
+                for (v, &k) in b.iter().zip(slots) {
+                    if k != NONE {
+                        self.base[k] += v;
+                    }
+                }
+            }
+        }
+        for (v, &k) in jac.iter().zip(&self.jac_slot) {
+            if k != NONE {
+                self.base[k] += v;
+            }
+        }
+    }
+
+    /// Numeric factorisation of base + diag(xdiag, rowdiag), symmetrically equilibrated
+    /// (three Ruiz sweeps, S K S with S = diag(1/√max_j |K_ij|); the congruence keeps the
+    /// inertia) so that the static pivot order stays stable with barrier terms of 1e15.
+    fn factor(&mut self, xdiag: &[f64], rowdiag: &[f64]) -> Factor {
+        self.csc.nzval.copy_from_slice(&self.base);
+        for i in 0..self.nx {
+            self.csc.nzval[self.diag[i]] += xdiag[i];
+        }
+        for (r, v) in rowdiag.iter().enumerate() {
+            self.csc.nzval[self.diag[self.nx + r]] += v;
+        }
+        if self.csc.nzval.iter().any(|v| !v.is_finite()) {
+            return Factor::Singular;
+        }
+        let a = &self.csc;
+        self.scale.iter_mut().for_each(|v| *v = 1.0);
+        let mut rmax = vec![0.0f64; self.dim];
+        for _ in 0..3 {
+            rmax.iter_mut().for_each(|v| *v = 0.0);
+            for c in 0..self.dim {
+                for k in a.colptr[c]..a.colptr[c + 1] {
+                    let r = a.rowval[k];
+                    let v = (a.nzval[k] * self.scale[r] * self.scale[c]).abs();
+                    rmax[r] = rmax[r].max(v);
+                    rmax[c] = rmax[c].max(v);
+                }
+            }
+            for i in 0..self.dim {
+                if rmax[i] > 0.0 {
+                    self.scale[i] /= rmax[i].sqrt();
+                }
+            }
+        }
+        for c in 0..self.dim {
+            for k in a.colptr[c]..a.colptr[c + 1] {
+                let r = a.rowval[k];
+                self.scaled[k] = a.nzval[k] * self.scale[r] * self.scale[c];
+            }
+        }
+        self.fact.update_values(&self.all, &self.scaled);
+        if self.fact.refactor().is_err() {
+            return Factor::Singular;
+        }
+        if self
+            .fact
+            .D
+            .iter()
+            .any(|v| !v.is_finite() || v.abs() < 1e-30)
+        {
+            return Factor::Singular;
+        }
+        Factor::Done(self.fact.positive_inertia())
+    }
+
+    /// x = K⁻¹ b with the (scaled) factorisation.
+    fn raw_solve(&mut self, b: &mut [f64]) {
+        for i in 0..self.dim {
+            b[i] *= self.scale[i];
+        }
+        self.fact.solve(b);
+        for i in 0..self.dim {
+            b[i] *= self.scale[i];
+        }
+    }
+
+    /// y = K x (+ corr ∘ x), K symmetric stored as its upper triangle.
+    fn mul(&self, x: &[f64], corr: &[f64], y: &mut [f64]) {
+        for i in 0..self.dim {
+            y[i] = corr[i] * x[i];
+        }
+        let a = &self.csc;
+        for c in 0..self.dim {
+            for k in a.colptr[c]..a.colptr[c + 1] {
+                let r = a.rowval[k];
+                let v = a.nzval[k];
+                y[r] += v * x[c];
+                if r != c {
+                    y[c] += v * x[r];
+                }
+            }
+        }
+    }
+
+    /// Solves (K + diag(corr)) x = b with the factorisation of K and iterative refinement.
+    /// Returns the most accurate iterate and its residual ‖b − (K + corr) x‖∞ / max(‖b‖∞, 1e-5)
+    /// (absolute for tiny right-hand sides).
+    fn solve(&mut self, b: &[f64], corr: &[f64]) -> (Vec<f64>, f64) {
+        let mut x = b.to_vec();
+        self.raw_solve(&mut x);
+        let bn = b.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+        let mut r = vec![0.0; self.dim];
+        let mut kx = vec![0.0; self.dim];
+        let mut best = f64::INFINITY;
+        let mut best_x = x.clone();
+        for _ in 0..10 {
+            self.mul(&x, corr, &mut kx);
+            let mut rn: f64 = 0.0;
+            for i in 0..self.dim {
+                r[i] = b[i] - kx[i];
+                rn = rn.max(r[i].abs());
+            }
+            if !rn.is_finite() || rn > 0.5 * best {
+                break;
+            }
+            best = rn;
+            best_x.copy_from_slice(&x);
+            if rn <= 1e-14 * bn {
+                break;
+            }
+            self.raw_solve(&mut r);
+            for i in 0..self.dim {
+                x[i] += r[i];
+            }
+        }
+        (best_x, best / bn.max(1e-5))
+    }
+}
+
+/// A Newton (or restoration) direction.
+struct Dir {
+    dv: Vec<f64>,
+    dl: Vec<f64>,
+}
+
+/// Outcome of the restoration phase.
+enum Resto {
+    Success,
+    Infeasible(String),
+    Stop(Status, String),
+}
+
+/// Filter line-search test data of the current iterate.
+struct LsRef {
+    theta: f64,
+    phi: f64,
+    gd: f64,
+    theta_min: f64,
+    theta_max: f64,
+}
+
+/// Accepted trial point.
+struct Trial {
+    v: Vec<f64>,
+    x: Vec<f64>,
+    f: f64,
+    g: Vec<f64>,
+}
+
+struct Solver<'a, P: Nlp + ?Sized> {
+    nlp: &'a mut P,
+    st: &'a IpmSettings,
+    d: Data,
+    kkt: Kkt,
+    stats: SolveStats,
+    t_eval: f64,
+    t_lin: f64,
+    t_start: Instant,
+    // iterate
+    v: Vec<f64>,
+    x: Vec<f64>,
+    f: f64,
+    g: Vec<f64>,
+    grad: Vec<f64>,
+    jac: Vec<f64>,
+    lam: Vec<f64>,
+    zl: Vec<f64>,
+    zu: Vec<f64>,
+    blocks: Vec<Vec<f64>>,
+    mu: f64,
+    filter: Vec<(f64, f64)>,
+    dw_last: f64,
+    last_residual: f64,
+    theta_max: f64,
+    theta_min: f64,
+}
+
+fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |a, x| a.max(x.abs()))
+}
+
+fn is_finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// ∞-norm of the violation of cl ≤ g ≤ cu.
+fn violation(g: &[f64], cl: &[f64], cu: &[f64]) -> f64 {
+    let mut mx: f64 = 0.0;
+    for i in 0..g.len() {
+        mx = mx.max((cl[i] - g[i]).max(0.0) + (g[i] - cu[i]).max(0.0));
+    }
+    mx
+}
+
+impl<P: Nlp + ?Sized> Solver<'_, P> {
+    fn deadline_passed(&self) -> bool {
+        self.st.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    fn x_of(&self, v: &[f64]) -> Vec<f64> {
+        let mut x = self.x.clone();
+        for (q, &j) in self.d.free.iter().enumerate() {
+            x[j] = v[q];
+        }
+        x
+    }
+
+    /// f and g at x; None on failure or non-finite values.
+    fn eval_fg(&mut self, x: &[f64]) -> Option<(f64, Vec<f64>)> {
+        let te = Instant::now();
+        let mut g = vec![0.0; self.d.m];
+        let f = self.nlp.objective(x);
+        let c = self.nlp.constraints(x, &mut g);
+        self.t_eval += te.elapsed().as_secs_f64();
+        match (f, c) {
+            (Ok(f), Ok(())) if f.is_finite() && is_finite(&g) => Some((f, g)),
+            _ => None,
+        }
+    }
+
+    /// ∇f and J at x; None on failure or non-finite values.
+    fn eval_derivs(&mut self, x: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
+        let te = Instant::now();
+        let mut grad = vec![0.0; self.d.n];
+        let mut jac = vec![0.0; self.d.jac.len()];
+        let ok = self.nlp.gradient(x, &mut grad).is_ok()
+            && self.nlp.jacobian(x, &mut jac).is_ok()
+            && is_finite(&grad)
+            && is_finite(&jac);
+        self.t_eval += te.elapsed().as_secs_f64();
+        ok.then_some((grad, jac))
+    }
+
+    /// Hessian of the Lagrangian at the current iterate; false on failure.
+    fn eval_hessian(&mut self) -> bool {
+        let te = Instant::now();
+        let mut nb = self.blocks.clone();
+        let ok = self.nlp.hessian(&self.x, 1.0, &self.lam, &mut nb).is_ok()
+            && nb.iter().all(|b| is_finite(b));
+        if ok {
+            self.blocks = nb;
+        }
+        self.t_eval += te.elapsed().as_secs_f64();
+        ok
+    }
+
+    /// Constraint residual c(v) for constraint values g.
+    fn cvec(&self, v: &[f64], g: &[f64]) -> Vec<f64> {
+        let nx = self.d.nx;
+        self.d
+            .rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| match *r {
+                Row::Eq => g[i] - self.d.cl[i],
+                Row::Ineq(k) => g[i] - v[nx + k],
+                Row::Free => 0.0,
+            })
+            .collect()
+    }
+
+    /// Barrier function φ_μ(v) with objective value f.
+    fn barrier(&self, v: &[f64], f: f64) -> f64 {
+        let mu = self.mu;
+        let mut phi = f;
+        for j in 0..self.d.nv {
+            let (hl, hu) = (self.d.has_lo(j), self.d.has_hi(j));
+            if hl {
+                let dl = v[j] - self.d.lo[j];
+                phi -= mu * dl.ln();
+                if !hu {
+                    phi += KAPPA_D * mu * dl;
+                }
+            }
+            if hu {
+                let du = self.d.hi[j] - v[j];
+                phi -= mu * du.ln();
+                if !hl {
+                    phi += KAPPA_D * mu * du;
+                }
+            }
+        }
+        phi
+    }
+
+    /// ∇φ_μ at the current iterate (length nv).
+    fn barrier_grad(&self) -> Vec<f64> {
+        let mu = self.mu;
+        let mut out = vec![0.0; self.d.nv];
+        for (q, &j) in self.d.free.iter().enumerate() {
+            out[q] = self.grad[j];
+        }
+        for j in 0..self.d.nv {
+            let (hl, hu) = (self.d.has_lo(j), self.d.has_hi(j));
+            if hl {
+                out[j] -= mu / (self.v[j] - self.d.lo[j]);
+                if !hu {
+                    out[j] += KAPPA_D * mu;
+                }
+            }
+            if hu {
+                out[j] += mu / (self.d.hi[j] - self.v[j]);
+                if !hl {
+                    out[j] -= KAPPA_D * mu;
+                }
+            }
+        }
+        out
+    }
+
+    /// J_cᵀ λ over v (J_c of c(v); −λ on the slacks).
+    fn jct(&self, lam: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.d.nv];
+        for (k, &(r, c)) in self.d.jac.iter().enumerate() {
+            let p = self.d.pos[c];
+            if p != NONE && self.d.rows[r] != Row::Free {
+                out[p] += self.jac[k] * lam[r];
+            }
+        }
+        for (k, &r) in self.d.slack_row.iter().enumerate() {
+            out[self.d.nx + k] -= lam[r];
+        }
+        out
+    }
+
+    /// Σ = z_l/(v − l) + z_u/(u − v).
+    fn sigma(&self) -> Vec<f64> {
+        (0..self.d.nv)
+            .map(|j| {
+                let mut s = 0.0;
+                if self.d.has_lo(j) {
+                    s += self.zl[j] / (self.v[j] - self.d.lo[j]);
+                }
+                if self.d.has_hi(j) {
+                    s += self.zu[j] / (self.d.hi[j] - self.v[j]);
+                }
+                s
+            })
+            .collect()
+    }
+
+    /// Scaled optimality error E_μ (and its unscaled dual infeasibility).
+    fn opt_error(&self, mu: f64) -> (f64, f64) {
+        let nv = self.d.nv;
+        let mut r = self.jct(&self.lam);
+        for (q, &j) in self.d.free.iter().enumerate() {
+            r[q] += self.grad[j];
+        }
+        let mut zsum = 0.0;
+        let mut nz = 0usize;
+        let mut compl: f64 = 0.0;
+        for j in 0..nv {
+            r[j] += self.zu[j] - self.zl[j];
+            if self.d.has_lo(j) {
+                zsum += self.zl[j];
+                nz += 1;
+                compl = compl.max(((self.v[j] - self.d.lo[j]) * self.zl[j] - mu).abs());
+            }
+            if self.d.has_hi(j) {
+                zsum += self.zu[j];
+                nz += 1;
+                compl = compl.max(((self.d.hi[j] - self.v[j]) * self.zu[j] - mu).abs());
+            }
+        }
+        let lsum: f64 = self.lam.iter().map(|v| v.abs()).sum();
+        let nm = (nz + self.d.m).max(1) as f64;
+        let sd = ((lsum + zsum) / nm).max(S_MAX) / S_MAX;
+        let sc = (zsum / (nz.max(1) as f64)).max(S_MAX) / S_MAX;
+        let dual = inf_norm(&r);
+        let c = self.cvec(&self.v, &self.g);
+        let e = (dual / sd).max(inf_norm(&c)).max(compl / sc);
+        (e, dual)
+    }
+
+    /// Factorises the Newton matrix with inertia correction; returns (δ_w, δ_c).
+    fn factor_newton(&mut self, sig: &[f64], dw_min: f64) -> Option<(f64, f64)> {
+        let tl = Instant::now();
+        let (nx, m) = (self.d.nx, self.d.m);
+        self.kkt.set_base(Some(&self.blocks), &self.jac);
+        let floor = self.st.constraint_regularisation;
+        let mut xdiag = vec![0.0; nx];
+        let mut rowdiag = vec![0.0; m];
+        let mut attempt = |kkt: &mut Kkt, dw: f64, dc: f64, stats: &mut SolveStats| {
+            for i in 0..nx {
+                xdiag[i] = sig[i] + dw;
+            }
+            for (i, r) in self.d.rows.iter().enumerate() {
+                rowdiag[i] = match *r {
+                    Row::Eq => -(dc + floor),
+                    Row::Ineq(k) => -(1.0 / (sig[nx + k] + dw) + dc),
+                    Row::Free => -1.0,
+                };
+            }
+            stats.qp_solves += 1;
+            if dw > 0.0 {
+                stats.penalty_resolves += 1;
+            }
+            kkt.factor(&xdiag, &rowdiag)
+        };
+        let mut dw = 0.0;
+        let mut dc = 0.0;
+        let dc_sing = DC_BAR * self.mu.powf(0.25);
+        let mut result = None;
+        if dw_min == 0.0 {
+            match attempt(&mut self.kkt, dw, dc, &mut self.stats) {
+                Factor::Done(p) if p == nx => result = Some((0.0, 0.0)),
+                Factor::Done(p) if p > nx => dc = dc_sing,
+                Factor::Singular => dc = dc_sing,
+                Factor::Done(_) => {}
+            }
+        }
+        if result.is_none() && dc > 0.0 && dw_min == 0.0 {
+            if let Factor::Done(p) = attempt(&mut self.kkt, dw, dc, &mut self.stats) {
+                if p == nx {
+                    result = Some((0.0, dc));
+                }
+            }
+        }
+        if result.is_none() {
+            dw = if self.dw_last == 0.0 {
+                DW_INIT
+            } else {
+                (self.dw_last / 3.0).max(DW_MIN)
+            }
+            .max(dw_min);
+            loop {
+                match attempt(&mut self.kkt, dw, dc, &mut self.stats) {
+                    Factor::Done(p) if p == nx => {
+                        self.dw_last = dw;
+                        result = Some((dw, dc));
+                        break;
+                    }
+                    Factor::Done(p) if p > nx && dc == 0.0 => dc = dc_sing,
+                    Factor::Singular if dc == 0.0 => dc = dc_sing,
+                    _ => {}
+                }
+                dw *= if self.dw_last == 0.0 { 100.0 } else { 8.0 };
+                if dw > DW_MAX {
+                    break;
+                }
+            }
+        }
+        self.t_lin += tl.elapsed().as_secs_f64();
+        result
+    }
+
+    /// Solves the reduced system for right-hand sides rv (length nv) and c (length m), with
+    /// q = 1/H_s on the slacks and corr the refinement correction on the rows.
+    fn solve_reduced(&mut self, rv: &[f64], c: &[f64], q: &[f64], corr_rows: &[f64]) -> Dir {
+        let tl = Instant::now();
+        let (nx, m) = (self.d.nx, self.d.m);
+        let mut b = vec![0.0; nx + m];
+        for i in 0..nx {
+            b[i] = -rv[i];
+        }
+        for (i, r) in self.d.rows.iter().enumerate() {
+            b[nx + i] = match *r {
+                Row::Eq => -c[i],
+                Row::Ineq(k) => -c[i] - q[k] * rv[nx + k],
+                Row::Free => 0.0,
+            };
+        }
+        let mut corr = vec![0.0; nx + m];
+        corr[nx..].copy_from_slice(corr_rows);
+        let (sol, resid) = self.kkt.solve(&b, &corr);
+        self.last_residual = resid;
+        self.stats.qp_iterations += 1;
+        let mut dv = vec![0.0; self.d.nv];
+        dv[..nx].copy_from_slice(&sol[..nx]);
+        let dl = sol[nx..].to_vec();
+        for (k, &r) in self.d.slack_row.iter().enumerate() {
+            dv[nx + k] = q[k] * (dl[r] - rv[nx + k]);
+        }
+        self.t_lin += tl.elapsed().as_secs_f64();
+        Dir { dv, dl }
+    }
+
+    /// Bound-multiplier steps for a primal step dv.
+    fn dz(&self, dv: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let nv = self.d.nv;
+        let mut dzl = vec![0.0; nv];
+        let mut dzu = vec![0.0; nv];
+        for j in 0..nv {
+            if self.d.has_lo(j) {
+                let dl = self.v[j] - self.d.lo[j];
+                dzl[j] = self.mu / dl - self.zl[j] - self.zl[j] / dl * dv[j];
+            }
+            if self.d.has_hi(j) {
+                let du = self.d.hi[j] - self.v[j];
+                dzu[j] = self.mu / du - self.zu[j] + self.zu[j] / du * dv[j];
+            }
+        }
+        (dzl, dzu)
+    }
+
+    /// Largest α ≤ 1 with v + α dv keeping a fraction τ of the distance to the bounds.
+    fn max_step(&self, v: &[f64], dv: &[f64], tau: f64) -> f64 {
+        let mut a: f64 = 1.0;
+        for j in 0..self.d.nv {
+            if dv[j] < 0.0 && self.d.has_lo(j) {
+                a = a.min(-tau * (v[j] - self.d.lo[j]) / dv[j]);
+            }
+            if dv[j] > 0.0 && self.d.has_hi(j) {
+                a = a.min(tau * (self.d.hi[j] - v[j]) / dv[j]);
+            }
+        }
+        a
+    }
+
+    /// The bound-multiplier safeguard (16).
+    fn safeguard_z(&mut self) {
+        for j in 0..self.d.nv {
+            if self.d.has_lo(j) {
+                let dl = self.v[j] - self.d.lo[j];
+                let b = self.mu / dl;
+                self.zl[j] = self.zl[j].min(KAPPA_SIGMA * b).max(b / KAPPA_SIGMA);
+            }
+            if self.d.has_hi(j) {
+                let du = self.d.hi[j] - self.v[j];
+                let b = self.mu / du;
+                self.zu[j] = self.zu[j].min(KAPPA_SIGMA * b).max(b / KAPPA_SIGMA);
+            }
+        }
+    }
+
+    /// Least-squares constraint multipliers (36); 0 when large or on failure.
+    fn ls_multipliers(&mut self) {
+        let (nx, m) = (self.d.nx, self.d.m);
+        if m == 0 {
+            return;
+        }
+        let tl = Instant::now();
+        self.kkt.set_base(None, &self.jac);
+        let xdiag = vec![1.0; nx];
+        let floor = self.st.constraint_regularisation;
+        let rowdiag: Vec<f64> = self
+            .d
+            .rows
+            .iter()
+            .map(|r| match r {
+                Row::Eq => -floor,
+                Row::Ineq(_) => -1.0,
+                Row::Free => -1.0,
+            })
+            .collect();
+        self.stats.qp_solves += 1;
+        let ok = matches!(self.kkt.factor(&xdiag, &rowdiag), Factor::Done(_));
+        self.t_lin += tl.elapsed().as_secs_f64();
+        if !ok {
+            self.lam.iter_mut().for_each(|v| *v = 0.0);
+            return;
+        }
+        let mut rv = vec![0.0; self.d.nv];
+        for (q, &j) in self.d.free.iter().enumerate() {
+            rv[q] = self.grad[j];
+        }
+        for j in 0..self.d.nv {
+            rv[j] += self.zu[j] - self.zl[j];
+        }
+        let q = vec![1.0; self.d.slack_row.len()];
+        let c = vec![0.0; m];
+        let corr: Vec<f64> = self
+            .d
+            .rows
+            .iter()
+            .map(|r| if *r == Row::Eq { floor } else { 0.0 })
+            .collect();
+        let dir = self.solve_reduced(&rv, &c, &q, &corr);
+        if inf_norm(&dir.dl) <= 1e3 && is_finite(&dir.dl) {
+            self.lam = dir.dl;
+        } else {
+            self.lam.iter_mut().for_each(|v| *v = 0.0);
+        }
+    }
+
+    fn acceptable_to_filter(&self, theta: f64, phi: f64) -> bool {
+        !self.filter.iter().any(|&(tf, pf)| theta >= tf && phi >= pf)
+    }
+
+    fn augment_filter(&mut self, theta: f64, phi: f64) {
+        let (t, p) = ((1.0 - GAMMA_THETA) * theta, phi - GAMMA_PHI * theta);
+        self.filter.retain(|&(tf, pf)| !(tf >= t && pf >= p));
+        self.filter.push((t, p));
+    }
+
+    /// Filter acceptance of a trial point (θ_t, φ_t) for step size α (§2.3). Returns
+    /// Some(true) for an f-type (Armijo) step, Some(false) for an h-type step, None to reject.
+    fn accept(&self, r: &LsRef, theta_t: f64, phi_t: f64, alpha: f64) -> Option<bool> {
+        if theta_t > r.theta_max || !self.acceptable_to_filter(theta_t, phi_t) {
+            return None;
+        }
+        let slack = 10.0 * f64::EPSILON * r.phi.abs();
+        let switching =
+            r.gd < 0.0 && alpha * (-r.gd).powf(S_PHI) > DELTA_SW * r.theta.powf(S_THETA);
+        if r.theta <= r.theta_min && switching {
+            (phi_t - r.phi - slack <= ETA_PHI * alpha * r.gd).then_some(true)
+        } else {
+            (theta_t <= (1.0 - GAMMA_THETA) * r.theta
+                || phi_t - slack <= r.phi - GAMMA_PHI * r.theta)
+                .then_some(false)
+        }
+    }
+
+    fn alpha_min(&self, r: &LsRef) -> f64 {
+        let a = if r.gd < 0.0 {
+            let t1 = GAMMA_PHI * r.theta / (-r.gd);
+            if r.theta <= r.theta_min {
+                GAMMA_THETA
+                    .min(t1)
+                    .min(DELTA_SW * r.theta.powf(S_THETA) / (-r.gd).powf(S_PHI))
+            } else {
+                GAMMA_THETA.min(t1)
+            }
+        } else {
+            GAMMA_THETA
+        };
+        (GAMMA_ALPHA * a).max(1e-16)
+    }
+
+    /// The restoration phase (module documentation).
+    fn restore(&mut self, iter: &mut usize) -> Resto {
+        let (nx, m) = (self.d.nx, self.d.m);
+        let c0 = self.cvec(&self.v, &self.g);
+        let theta0: f64 = c0.iter().map(|v| v.abs()).sum();
+        let phi0 = self.barrier(&self.v, self.f);
+        if inf_norm(&c0) <= self.st.tol_feasibility {
+            // nothing to restore: restart the filter from the current point
+            self.filter.clear();
+            return Resto::Success;
+        }
+        self.augment_filter(theta0, phi0);
+        let mut rho = 1e-4;
+        let mut history: Vec<f64> = Vec::new();
+        let mut c = c0;
+        let tau = TAU_MIN.max(1.0 - self.mu);
+        for _ in 0..self.st.max_restoration_iterations {
+            if self.deadline_passed() {
+                return Resto::Stop(Status::IterationLimit, "time budget reached".into());
+            }
+            if *iter >= self.st.max_iterations {
+                return Resto::Stop(Status::IterationLimit, "iteration limit reached".into());
+            }
+            *iter += 1;
+            self.stats.elastic_subproblems += 1;
+            let cn2: f64 = c.iter().map(|v| v * v).sum();
+            history.push(cn2);
+            let k = history.len();
+            if k > 15 && history[k - 1] > 0.99 * history[k - 16] {
+                return Resto::Infeasible(
+                    "restoration: the constraint violation stalls (locally infeasible)".into(),
+                );
+            }
+            // LM step: min ½‖c + J d‖² + ½ dᵀ D d
+            let dscale: Vec<f64> = (0..self.d.nv)
+                .map(|j| {
+                    let mut s = 1.0;
+                    if self.d.has_lo(j) {
+                        s += 1.0 / (self.v[j] - self.d.lo[j]);
+                    }
+                    if self.d.has_hi(j) {
+                        s += 1.0 / (self.d.hi[j] - self.v[j]);
+                    }
+                    s
+                })
+                .collect();
+            let mut accepted = false;
+            while !accepted {
+                if rho > 1e12 {
+                    return Resto::Infeasible(
+                        "restoration: no step reduces the constraint violation (locally infeasible)"
+                            .into(),
+                    );
+                }
+                let tl = Instant::now();
+                self.kkt.set_base(None, &self.jac);
+                let xdiag: Vec<f64> = (0..nx).map(|j| rho * dscale[j]).collect();
+                let q: Vec<f64> = (0..self.d.slack_row.len())
+                    .map(|k| 1.0 / (rho * dscale[nx + k]))
+                    .collect();
+                let rowdiag: Vec<f64> = self
+                    .d
+                    .rows
+                    .iter()
+                    .map(|r| match *r {
+                        Row::Eq | Row::Free => -1.0,
+                        Row::Ineq(k) => -(1.0 + q[k]),
+                    })
+                    .collect();
+                self.stats.qp_solves += 1;
+                let fr = self.kkt.factor(&xdiag, &rowdiag);
+                self.t_lin += tl.elapsed().as_secs_f64();
+                if fr == Factor::Singular {
+                    rho *= 10.0;
+                    continue;
+                }
+                let rv = vec![0.0; self.d.nv];
+                let dir = self.solve_reduced(&rv, &c, &q, &vec![0.0; m]);
+                // dir.dl is the linearised residual y = c + J d
+                let alpha = self.max_step(&self.v, &dir.dv, tau);
+                let lin2: f64 = c
+                    .iter()
+                    .zip(&dir.dl)
+                    .map(|(ci, yi)| ((1.0 - alpha) * ci + alpha * yi).powi(2))
+                    .sum();
+                let pred = cn2 - lin2;
+                if pred.is_nan() || pred <= 0.0 || !is_finite(&dir.dv) {
+                    rho *= 10.0;
+                    continue;
+                }
+                let vt: Vec<f64> = (0..self.d.nv)
+                    .map(|j| self.v[j] + alpha * dir.dv[j])
+                    .collect();
+                let xt = self.x_of(&vt);
+                let Some((ft, gt)) = self.eval_fg(&xt) else {
+                    rho *= 10.0;
+                    continue;
+                };
+                let ct = self.cvec(&vt, &gt);
+                let ct2: f64 = ct.iter().map(|v| v * v).sum();
+                let ratio = (cn2 - ct2) / pred;
+                if ratio < 1e-4 {
+                    rho *= 10.0;
+                    continue;
+                }
+                let Some((gradt, jact)) = self.eval_derivs(&xt) else {
+                    rho *= 10.0;
+                    continue;
+                };
+                accepted = true;
+                rho = if ratio > 0.25 {
+                    (rho / 10.0).max(1e-12)
+                } else {
+                    rho * 10.0
+                };
+                self.v = vt;
+                self.x = xt;
+                self.f = ft;
+                self.g = gt;
+                self.grad = gradt;
+                self.jac = jact;
+                c = ct;
+                self.safeguard_z();
+                self.stats.accepted_steps += 1;
+                let theta_t: f64 = c.iter().map(|v| v.abs()).sum();
+                let phi_t = self.barrier(&self.v, self.f);
+                if self.st.verbose {
+                    eprintln!(
+                        "ipm {:4}r f {:+.8e} inf_pr {:.2e} ρ {rho:.1e} α {alpha:.2e} ratio {ratio:.3}",
+                        *iter,
+                        self.f,
+                        inf_norm(&c)
+                    );
+                }
+                if (theta_t <= KAPPA_RESTO * theta0 && self.acceptable_to_filter(theta_t, phi_t))
+                    || inf_norm(&c) <= 0.1 * self.st.tol_feasibility
+                {
+                    self.ls_multipliers();
+                    self.safeguard_z();
+                    return Resto::Success;
+                }
+            }
+        }
+        Resto::Infeasible("restoration phase did not reach a point acceptable to the filter".into())
+    }
+}
+
+impl IpmSolver {
+    /// A solver with the given settings.
+    pub fn new(settings: IpmSettings) -> Self {
+        Self { settings }
+    }
+
+    /// Solves the NLP from the starting point `x0` (pushed inside the bounds).
+    ///
+    /// Returns an error only for a malformed problem (dimensions, NaN or crossed bounds,
+    /// structure indices out of range, second-order cones); every numerical outcome is a
+    /// [`Status`].
+    pub fn solve<P: Nlp + ?Sized>(&self, nlp: &mut P, x0: &[f64]) -> Result<NlpSolution> {
+        let t_start = Instant::now();
+        let st = &self.settings;
+        let d = validate(nlp, x0, st.bound_relax_factor)?;
+        let (n, m, nx, nv) = (d.n, d.m, d.nx, d.nv);
+
+        // starting point: bound push (§3.6)
+        let push = |l: f64, u: f64, x: f64| -> f64 {
+            let (hl, hu) = (l > f64::NEG_INFINITY, u < f64::INFINITY);
+            let pl = if hu {
+                (st.bound_push * l.abs().max(1.0)).min(st.bound_frac * (u - l))
+            } else {
+                st.bound_push * l.abs().max(1.0)
+            };
+            let pu = if hl {
+                (st.bound_push * u.abs().max(1.0)).min(st.bound_frac * (u - l))
+            } else {
+                st.bound_push * u.abs().max(1.0)
+            };
+            let mut y = x;
+            if hl && hu && l + pl > u - pu {
+                return 0.5 * (l + u);
+            }
+            if hl {
+                y = y.max(l + pl);
+            }
+            if hu {
+                y = y.min(u - pu);
+            }
+            y
+        };
+        let mut x: Vec<f64> = (0..n)
+            .map(|j| {
+                if d.lb[j] == d.ub[j] {
+                    d.lb[j]
+                } else {
+                    push(d.lb[j], d.ub[j], x0[j])
+                }
+            })
+            .collect();
+        let mut v = vec![0.0; nv];
+        for (q, &j) in d.free.iter().enumerate() {
+            v[q] = x[j];
+        }
+        if nx + m == 0 {
+            // nothing to optimise: every variable is fixed and there are no constraints
+            let mut sol =
+                simple_result(Status::Optimal, "all variables fixed".into(), x, m, t_start);
+            match nlp.objective(&sol.x) {
+                Ok(f) if f.is_finite() => {
+                    sol.objective = f;
+                    sol.constraint_violation = 0.0;
+                    sol.kkt_residual = 0.0;
+                    sol.complementarity = 0.0;
+                }
+                _ => {
+                    sol.status = Status::NumericalFailure;
+                    sol.message = "objective evaluation failed".into();
+                }
+            }
+            return Ok(sol);
+        }
+        let kkt = match Kkt::new(&d) {
+            Ok(k) => k,
+            Err(msg) => {
+                return Ok(simple_result(Status::NumericalFailure, msg, x, m, t_start));
+            }
+        };
+        let blocks: Vec<Vec<f64>> = d
+            .shapes
+            .iter()
+            .map(|s| vec![0.0; s.vars.len().pow(2)])
+            .collect();
+        let mut s = Solver {
+            nlp,
+            st,
+            kkt,
+            stats: SolveStats::default(),
+            t_eval: 0.0,
+            t_lin: 0.0,
+            t_start,
+            v: v.clone(),
+            x: x.clone(),
+            f: f64::NAN,
+            g: vec![0.0; m],
+            grad: vec![0.0; n],
+            jac: vec![0.0; d.jac.len()],
+            lam: vec![0.0; m],
+            zl: vec![0.0; nv],
+            zu: vec![0.0; nv],
+            blocks,
+            mu: st.mu_init,
+            filter: Vec::new(),
+            dw_last: 0.0,
+            last_residual: 0.0,
+            theta_max: 0.0,
+            theta_min: 0.0,
+            d,
+        };
+        let fg = s.eval_fg(&x);
+        let dr = s.eval_derivs(&x);
+        let (Some((f, g)), Some((grad, jac))) = (fg, dr) else {
+            return s.finish(
+                Status::NumericalFailure,
+                "evaluation failed or non-finite value at the starting point".into(),
+            );
+        };
+        s.f = f;
+        s.g = g;
+        s.grad = grad;
+        s.jac = jac;
+        // slacks
+        for (k, &r) in s.d.slack_row.iter().enumerate() {
+            s.v[nx + k] = push(s.d.lo[nx + k], s.d.hi[nx + k], s.g[r]);
+        }
+        v.copy_from_slice(&s.v);
+        for j in 0..nv {
+            if s.d.has_lo(j) {
+                s.zl[j] = st.bound_mult_init;
+            }
+            if s.d.has_hi(j) {
+                s.zu[j] = st.bound_mult_init;
+            }
+        }
+        s.ls_multipliers();
+        if !s.eval_hessian() {
+            return s.finish(
+                Status::NumericalFailure,
+                "Hessian evaluation failed at the starting point".into(),
+            );
+        }
+        let theta0: f64 = s.cvec(&s.v, &s.g).iter().map(|v| v.abs()).sum();
+        s.theta_max = 1e4 * theta0.max(1.0);
+        s.theta_min = 1e-4 * theta0.max(1.0);
+        x.clear();
+        s.run()
+    }
+}
+
+impl<P: Nlp + ?Sized> Solver<'_, P> {
+    fn finish(mut self, status: Status, message: String) -> Result<NlpSolution> {
+        // project x back onto the original (unrelaxed) bounds
+        let mut xp = self.x.clone();
+        let mut moved = false;
+        for j in 0..self.d.n {
+            let y = xp[j].max(self.d.lb[j]).min(self.d.ub[j]);
+            if y != xp[j] {
+                xp[j] = y;
+                moved = true;
+            }
+        }
+        if moved && self.f.is_finite() {
+            if let Some((f, g)) = self.eval_fg(&xp) {
+                self.x = xp;
+                self.f = f;
+                self.g = g;
+            }
+        }
+        self.stats.time_total_s = self.t_start.elapsed().as_secs_f64();
+        self.stats.time_eval_s = self.t_eval;
+        self.stats.time_qp_s = self.t_lin;
+        let d = &self.d;
+        // multipliers in the SQP's conventions
+        let mut z = vec![0.0; d.n];
+        for (q, &j) in d.free.iter().enumerate() {
+            z[j] = self.zu[q] - self.zl[q];
+        }
+        let lam: Vec<f64> = self
+            .lam
+            .iter()
+            .zip(&d.rows)
+            .map(|(l, r)| if *r == Row::Free { 0.0 } else { *l })
+            .collect();
+        let mut r = self.grad.clone();
+        for (k, &(ri, c)) in d.jac.iter().enumerate() {
+            r[c] += lam[ri] * self.jac[k];
+        }
+        let mut stat: f64 = 0.0;
+        let mut compl: f64 = 0.0;
+        for &j in &d.free {
+            stat = stat.max((r[j] + z[j]).abs());
+            if z[j] != 0.0 {
+                let dist = if z[j] > 0.0 {
+                    d.ub[j] - self.x[j]
+                } else {
+                    self.x[j] - d.lb[j]
+                };
+                compl = compl.max(z[j].abs() * if dist.is_finite() { dist.abs() } else { 1.0 });
+            }
+        }
+        for (i, row) in d.rows.iter().enumerate() {
+            if let Row::Ineq(_) = row {
+                let l = lam[i];
+                if l != 0.0 {
+                    let dist = if l > 0.0 {
+                        d.cu[i] - self.g[i]
+                    } else {
+                        self.g[i] - d.cl[i]
+                    };
+                    compl = compl.max(l.abs() * if dist.is_finite() { dist.abs() } else { 1.0 });
+                }
+            }
+        }
+        if self.st.verbose {
+            eprintln!(
+                "ipm end: {status:?} ({message}) after {} iterations, {:.3} s ({:.3} s evaluations, {:.3} s linear algebra, {} factorisations)",
+                self.stats.iterations,
+                self.stats.time_total_s,
+                self.t_eval,
+                self.t_lin,
+                self.stats.qp_solves
+            );
+        }
+        let viol = if d.m == 0 {
+            0.0
+        } else {
+            violation(&self.g, &d.cl, &d.cu)
+        };
+        Ok(NlpSolution {
+            status,
+            message,
+            x: self.x,
+            objective: self.f,
+            constraints: self.g,
+            multipliers: lam,
+            bound_multipliers: z,
+            constraint_violation: viol,
+            kkt_residual: stat,
+            complementarity: compl,
+            penalty: self.mu,
+            stats: self.stats,
+        })
+    }
+
+    /// True when the current point is optimal (scaled E₀ ≤ tol and unscaled violation).
+    fn converged(&self) -> bool {
+        let (e0, _) = self.opt_error(0.0);
+        let viol = if self.d.m == 0 {
+            0.0
+        } else {
+            violation(&self.g, &self.d.cl, &self.d.cu)
+        };
+        e0 <= self.st.tol && viol <= self.st.tol_feasibility
+    }
+
+    fn run(mut self) -> Result<NlpSolution> {
+        let st = self.st;
+        let (nx, nv) = (self.d.nx, self.d.nv);
+        let mut iter = 0usize;
+        let mut fact_failures = 0usize;
+        let mut feasible_restos = 0usize;
+        let mu_min = st.tol / 10.0;
+        loop {
+            self.stats.iterations = iter;
+            if self.converged() {
+                return self.finish(Status::Optimal, "KKT conditions satisfied".into());
+            }
+            if self.deadline_passed() {
+                return self.finish(Status::IterationLimit, "time budget reached".into());
+            }
+            if iter >= st.max_iterations {
+                return self.finish(Status::IterationLimit, "iteration limit reached".into());
+            }
+            // barrier update (§2.1)
+            while self.mu > mu_min && self.opt_error(self.mu).0 <= KAPPA_EPS * self.mu {
+                self.mu = mu_min.max((KAPPA_MU * self.mu).min(self.mu.powf(THETA_MU)));
+                self.filter.clear();
+            }
+            let tau = TAU_MIN.max(1.0 - self.mu);
+            iter += 1;
+
+            let sig = self.sigma();
+            let floor = st.constraint_regularisation;
+            let corr: Vec<f64> = self
+                .d
+                .rows
+                .iter()
+                .map(|r| if *r == Row::Eq { floor } else { 0.0 })
+                .collect();
+            let gphi = self.barrier_grad();
+            let jl = self.jct(&self.lam);
+            let rv: Vec<f64> = (0..nv).map(|j| gphi[j] + jl[j]).collect();
+            let c = self.cvec(&self.v, &self.g);
+            // Newton step; an inaccurate solve (static pivoting on a strongly indefinite
+            // matrix) is retried with a larger δ_w
+            let mut dw_min = 0.0;
+            let mut newton = None;
+            for _ in 0..6 {
+                let Some((dw, dc)) = self.factor_newton(&sig, dw_min) else {
+                    break;
+                };
+                let q: Vec<f64> = (0..self.d.slack_row.len())
+                    .map(|k| 1.0 / (sig[nx + k] + dw))
+                    .collect();
+                let dir = self.solve_reduced(&rv, &c, &q, &corr);
+                let ok = is_finite(&dir.dv) && is_finite(&dir.dl);
+                if ok && self.last_residual <= 1e-3 {
+                    newton = Some((dw, dc, q, dir));
+                    break;
+                }
+                if ok {
+                    newton = Some((dw, dc, q, dir));
+                }
+                dw_min = (8.0 * dw).max(DW_INIT);
+            }
+            let Some((dw, dc, q, dir)) = newton else {
+                fact_failures += 1;
+                if fact_failures >= 3 {
+                    return self.finish(
+                        Status::NumericalFailure,
+                        "KKT factorisation failed repeatedly (inertia correction)".into(),
+                    );
+                }
+                match self.restore(&mut iter) {
+                    Resto::Success => {
+                        if !self.eval_hessian() {
+                            return self.finish(
+                                Status::NumericalFailure,
+                                "Hessian evaluation failed".into(),
+                            );
+                        }
+                        continue;
+                    }
+                    Resto::Infeasible(msg) => return self.finish(Status::Infeasible, msg),
+                    Resto::Stop(status, msg) => return self.finish(status, msg),
+                }
+            };
+            fact_failures = 0;
+            let theta: f64 = c.iter().map(|v| v.abs()).sum();
+            let phi = self.barrier(&self.v, self.f);
+            let gd: f64 = (0..nv).map(|j| gphi[j] * dir.dv[j]).sum();
+            let lsr = LsRef {
+                theta,
+                phi,
+                gd,
+                theta_min: self.theta_min,
+                theta_max: self.theta_max,
+            };
+            let alpha_max = self.max_step(&self.v, &dir.dv, tau);
+            let amin = self.alpha_min(&lsr);
+            // tiny step: accept without line search
+            let tiny = (0..nv)
+                .all(|j| dir.dv[j].abs() <= 10.0 * f64::EPSILON * (1.0 + self.v[j].abs()))
+                && inf_norm(&c) <= st.tol_feasibility;
+
+            // backtracking line search with second-order corrections
+            let mut alpha = alpha_max;
+            let mut first = true;
+            let mut chosen: Option<(Trial, Dir, f64, bool)> = None; // trial, dir, α, f-type
+            let mut ls = 0usize;
+            while chosen.is_none() && (alpha >= amin || tiny) && ls < 60 {
+                ls += 1;
+                let vt: Vec<f64> = (0..nv).map(|j| self.v[j] + alpha * dir.dv[j]).collect();
+                let xt = self.x_of(&vt);
+                let Some((ft, gt)) = self.eval_fg(&xt) else {
+                    alpha *= 0.5;
+                    first = false;
+                    continue;
+                };
+                let ct = self.cvec(&vt, &gt);
+                let theta_t: f64 = ct.iter().map(|v| v.abs()).sum();
+                let phi_t = self.barrier(&vt, ft);
+                if let Some(ftype) = if tiny {
+                    Some(false)
+                } else {
+                    self.accept(&lsr, theta_t, phi_t, alpha)
+                } {
+                    chosen = Some((
+                        Trial {
+                            v: vt,
+                            x: xt,
+                            f: ft,
+                            g: gt,
+                        },
+                        Dir {
+                            dv: dir.dv.clone(),
+                            dl: dir.dl.clone(),
+                        },
+                        alpha,
+                        ftype,
+                    ));
+                    break;
+                }
+                if first && theta_t >= theta && st.max_soc > 0 {
+                    // second-order corrections (§2.4)
+                    let mut csoc: Vec<f64> = (0..c.len()).map(|i| alpha * c[i] + ct[i]).collect();
+                    let mut theta_soc_t = theta_t;
+                    for _ in 0..st.max_soc {
+                        self.stats.second_order_attempts += 1;
+                        let ds = self.solve_reduced(&rv, &csoc, &q, &corr);
+                        let asoc = self.max_step(&self.v, &ds.dv, tau);
+                        let vs: Vec<f64> = (0..nv).map(|j| self.v[j] + asoc * ds.dv[j]).collect();
+                        let xs = self.x_of(&vs);
+                        let Some((fs, gs)) = self.eval_fg(&xs) else {
+                            break;
+                        };
+                        let cs = self.cvec(&vs, &gs);
+                        let ths: f64 = cs.iter().map(|v| v.abs()).sum();
+                        let phs = self.barrier(&vs, fs);
+                        if let Some(ftype) = self.accept(&lsr, ths, phs, alpha) {
+                            self.stats.second_order_corrections += 1;
+                            chosen = Some((
+                                Trial {
+                                    v: vs,
+                                    x: xs,
+                                    f: fs,
+                                    g: gs,
+                                },
+                                ds,
+                                asoc,
+                                ftype,
+                            ));
+                            break;
+                        }
+                        if ths > KAPPA_SOC * theta_soc_t {
+                            break;
+                        }
+                        theta_soc_t = ths;
+                        for i in 0..c.len() {
+                            csoc[i] = asoc * csoc[i] + cs[i];
+                        }
+                    }
+                    if chosen.is_some() {
+                        break;
+                    }
+                }
+                first = false;
+                alpha *= 0.5;
+            }
+            // derivatives at the accepted point
+            let accepted = match chosen {
+                Some((trial, sdir, a, ftype)) => self
+                    .eval_derivs(&trial.x)
+                    .map(|(gr, jc)| (trial, sdir, a, ftype, gr, jc)),
+                None => None,
+            };
+            let Some((trial, sdir, a, ftype, gradt, jact)) = accepted else {
+                if st.verbose {
+                    eprintln!(
+                        "ipm {iter:4} line search failed (α_min {amin:.2e}, θ {theta:.2e}): restoration"
+                    );
+                }
+                if inf_norm(&c) <= st.tol_feasibility {
+                    feasible_restos += 1;
+                    if feasible_restos > 3 {
+                        return self.finish(
+                            Status::NumericalFailure,
+                            "line search failed repeatedly at a feasible point".into(),
+                        );
+                    }
+                }
+                match self.restore(&mut iter) {
+                    Resto::Success => {
+                        if !self.eval_hessian() {
+                            return self.finish(
+                                Status::NumericalFailure,
+                                "Hessian evaluation failed".into(),
+                            );
+                        }
+                        continue;
+                    }
+                    Resto::Infeasible(msg) => return self.finish(Status::Infeasible, msg),
+                    Resto::Stop(status, msg) => return self.finish(status, msg),
+                }
+            };
+            feasible_restos = 0;
+            if !ftype {
+                self.augment_filter(theta, phi);
+            }
+            // dual steps
+            let (dzl, dzu) = self.dz(&sdir.dv);
+            let mut az: f64 = 1.0;
+            for j in 0..nv {
+                if dzl[j] < 0.0 && self.d.has_lo(j) {
+                    az = az.min(-tau * self.zl[j] / dzl[j]);
+                }
+                if dzu[j] < 0.0 && self.d.has_hi(j) {
+                    az = az.min(-tau * self.zu[j] / dzu[j]);
+                }
+            }
+            for j in 0..nv {
+                if self.d.has_lo(j) {
+                    self.zl[j] += az * dzl[j];
+                }
+                if self.d.has_hi(j) {
+                    self.zu[j] += az * dzu[j];
+                }
+            }
+            for i in 0..self.lam.len() {
+                self.lam[i] += a * sdir.dl[i];
+            }
+            let dnorm = inf_norm(&sdir.dv);
+            self.v = trial.v;
+            self.x = trial.x;
+            self.f = trial.f;
+            self.g = trial.g;
+            self.grad = gradt;
+            self.jac = jact;
+            self.safeguard_z();
+            self.stats.accepted_steps += 1;
+            if st.verbose {
+                let (_, dual) = self.opt_error(self.mu);
+                let cn = inf_norm(&self.cvec(&self.v, &self.g));
+                eprintln!(
+                    "ipm {iter:4} f {:+.8e} inf_pr {cn:.2e} inf_du {dual:.2e} lg(mu) {:5.2} |d| {dnorm:.2e} δw {dw:.1e} δc {dc:.1e} α_pr {a:.2e} α_du {az:.2e} ls {ls}{}",
+                    self.f,
+                    self.mu.log10(),
+                    if ftype { " f" } else { " h" }
+                );
+            }
+            if !self.eval_hessian() && self.st.verbose {
+                eprintln!("ipm {iter:4} Hessian evaluation failed, previous Hessian kept");
+            }
+        }
+    }
+}
+
+/// A result without iterations (failure before the first evaluation).
+fn simple_result(
+    status: Status,
+    message: String,
+    x: Vec<f64>,
+    m: usize,
+    t_start: Instant,
+) -> NlpSolution {
+    let n = x.len();
+    NlpSolution {
+        status,
+        message,
+        x,
+        objective: f64::NAN,
+        constraints: vec![f64::NAN; m],
+        multipliers: vec![0.0; m],
+        bound_multipliers: vec![0.0; n],
+        constraint_violation: f64::NAN,
+        kkt_residual: f64::NAN,
+        complementarity: f64::NAN,
+        penalty: f64::NAN,
+        stats: SolveStats {
+            time_total_s: t_start.elapsed().as_secs_f64(),
+            ..SolveStats::default()
+        },
+    }
+}
+
+/// Checks the problem's dimensions, bounds and structures and builds the layout.
+fn validate<P: Nlp + ?Sized>(nlp: &P, x0: &[f64], relax: f64) -> Result<Data> {
+    let n = nlp.num_variables();
+    let m = nlp.num_constraints();
+    if x0.len() != n {
+        return Err(NlpError::Dimension {
+            what: "starting point",
+            expected: n,
+            got: x0.len(),
+        });
+    }
+    if let Some(j) = x0.iter().position(|v| !v.is_finite()) {
+        return Err(NlpError::NonFinite {
+            what: "starting point",
+            index: j,
+        });
+    }
+    let mut lb = vec![0.0; n];
+    let mut ub = vec![0.0; n];
+    nlp.variable_bounds(&mut lb, &mut ub);
+    let mut cl = vec![0.0; m];
+    let mut cu = vec![0.0; m];
+    nlp.constraint_bounds(&mut cl, &mut cu);
+    let bad = |l: f64, u: f64| {
+        l.is_nan() || u.is_nan() || l > u || l == f64::INFINITY || u == f64::NEG_INFINITY
+    };
+    for j in 0..n {
+        if bad(lb[j], ub[j]) {
+            return Err(NlpError::Bounds {
+                what: "variable",
+                index: j,
+                lower: lb[j],
+                upper: ub[j],
+            });
+        }
+    }
+    for i in 0..m {
+        if bad(cl[i], cu[i]) {
+            return Err(NlpError::Bounds {
+                what: "constraint",
+                index: i,
+                lower: cl[i],
+                upper: cu[i],
+            });
+        }
+    }
+    let jac = nlp.jacobian_structure();
+    if let Some(&(r, c)) = jac.iter().find(|&&(r, c)| r >= m || c >= n) {
+        return Err(NlpError::Structure {
+            what: "Jacobian",
+            row: r,
+            col: c,
+        });
+    }
+    let shapes = nlp.hessian_structure();
+    for s in &shapes {
+        if let Some(&v) = s.vars.iter().find(|&&v| v >= n) {
+            return Err(NlpError::Structure {
+                what: "Hessian block",
+                row: v,
+                col: v,
+            });
+        }
+    }
+    if !nlp.soc_constraints().is_empty() {
+        return Err(NlpError::Unsupported(
+            "the interior-point solver does not handle second-order cone constraints; use the SQP"
+                .into(),
+        ));
+    }
+    let mut free = Vec::new();
+    let mut pos = vec![NONE; n];
+    for j in 0..n {
+        if lb[j] != ub[j] {
+            pos[j] = free.len();
+            free.push(j);
+        }
+    }
+    let nx = free.len();
+    let mut rows = Vec::with_capacity(m);
+    let mut slack_row = Vec::new();
+    for i in 0..m {
+        rows.push(if cl[i] == cu[i] {
+            Row::Eq
+        } else if cl[i] == f64::NEG_INFINITY && cu[i] == f64::INFINITY {
+            Row::Free
+        } else {
+            slack_row.push(i);
+            Row::Ineq(slack_row.len() - 1)
+        });
+    }
+    let nv = nx + slack_row.len();
+    let rl = |l: f64| l - relax * l.abs().max(1.0);
+    let ru = |u: f64| u + relax * u.abs().max(1.0);
+    let mut lo: Vec<f64> = free.iter().map(|&j| rl(lb[j])).collect();
+    let mut hi: Vec<f64> = free.iter().map(|&j| ru(ub[j])).collect();
+    for &r in &slack_row {
+        lo.push(rl(cl[r]));
+        hi.push(ru(cu[r]));
+    }
+    Ok(Data {
+        n,
+        m,
+        lb,
+        ub,
+        cl,
+        cu,
+        jac,
+        shapes,
+        free,
+        pos,
+        rows,
+        slack_row,
+        nx,
+        nv,
+        lo,
+        hi,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nlp::hs;
+    use crate::nlp::problem::{EvalError, SocConstraint};
+
+    fn solve_default<P: Nlp>(p: &mut P, x0: &[f64]) -> NlpSolution {
+        IpmSolver::default().solve(p, x0).unwrap()
+    }
+
+    /// Every Hock–Schittkowski reference problem (published optima, Hock & Schittkowski 1981)
+    /// and the two elastic-mode problems of [`hs`] reach their optimum with the tolerances of
+    /// the SQP validation (tests/val_nlp.rs): |f − f*| ≤ 1e-6·max(1, |f*|), ‖x − x*‖∞ ≤ 1e-4,
+    /// violation ≤ 1e-6, status optimal.
+    #[test]
+    fn hock_schittkowski_optima() {
+        let mut problems = hs::reference_problems();
+        problems.push(hs::inconsistent_linearisation());
+        problems.push(hs::inconsistent_trust_region());
+        for mut p in problems {
+            let x0 = p.start.clone();
+            let sol = solve_default(&mut p, &x0);
+            eprintln!(
+                "{}: {} f={:.9} viol={:.1e} kkt={:.1e} compl={:.1e} it={} fact={}",
+                p.name,
+                sol.status,
+                sol.objective,
+                sol.constraint_violation,
+                sol.kkt_residual,
+                sol.complementarity,
+                sol.stats.iterations,
+                sol.stats.qp_solves
+            );
+            assert_eq!(sol.status, Status::Optimal, "{}: {}", p.name, sol.message);
+            let fs = p.optimal_objective;
+            assert!(
+                (sol.objective - fs).abs() <= 1e-6 * fs.abs().max(1.0),
+                "{}: f = {} vs {fs}",
+                p.name,
+                sol.objective
+            );
+            if let Some(xs) = &p.optimal_point {
+                for (a, b) in sol.x.iter().zip(xs) {
+                    assert!(
+                        (a - b).abs() <= 1e-4,
+                        "{}: x = {:?} vs {xs:?}",
+                        p.name,
+                        sol.x
+                    );
+                }
+            }
+            assert!(sol.constraint_violation <= 1e-6);
+            assert!(
+                sol.kkt_residual <= 1e-5,
+                "{}: kkt {}",
+                p.name,
+                sol.kkt_residual
+            );
+        }
+    }
+
+    /// min −(x₁² + x₂²) s.t. x₁ + x₂ = 1, 0 ≤ x ≤ 1 (concave objective, exact Hessian −2I in
+    /// one block): from (0.6, 0.4) the reduced Hessian is negative, the inertia correction must
+    /// act, and the solve ends at the vertex (1, 0) with f* = −1 (tolerance 1e-6).
+    struct Concave;
+
+    impl Nlp for Concave {
+        fn num_variables(&self) -> usize {
+            2
+        }
+        fn num_constraints(&self) -> usize {
+            1
+        }
+        fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+            lower.copy_from_slice(&[0.0, 0.0]);
+            upper.copy_from_slice(&[1.0, 1.0]);
+        }
+        fn constraint_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+            lower[0] = 1.0;
+            upper[0] = 1.0;
+        }
+        fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+            vec![(0, 0), (0, 1)]
+        }
+        fn hessian_structure(&self) -> Vec<HessianBlockShape> {
+            vec![
+                HessianBlockShape {
+                    vars: vec![0],
+                    convex: false,
+                },
+                HessianBlockShape {
+                    vars: vec![1, 0],
+                    convex: false,
+                },
+            ]
+        }
+        fn objective(&mut self, x: &[f64]) -> std::result::Result<f64, EvalError> {
+            Ok(-(x[0] * x[0] + x[1] * x[1]))
+        }
+        fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> std::result::Result<(), EvalError> {
+            g[0] = x[0] + x[1];
+            Ok(())
+        }
+        fn gradient(&mut self, x: &[f64], grad: &mut [f64]) -> std::result::Result<(), EvalError> {
+            grad[0] = -2.0 * x[0];
+            grad[1] = -2.0 * x[1];
+            Ok(())
+        }
+        fn jacobian(&mut self, _x: &[f64], v: &mut [f64]) -> std::result::Result<(), EvalError> {
+            v.copy_from_slice(&[1.0, 1.0]);
+            Ok(())
+        }
+        fn hessian(
+            &mut self,
+            _x: &[f64],
+            sigma: f64,
+            _lambda: &[f64],
+            blocks: &mut [Vec<f64>],
+        ) -> std::result::Result<(), EvalError> {
+            // −2 on x₁ split over the two blocks (they are summed), −2 on x₂
+            blocks[0][0] = -sigma;
+            blocks[1].copy_from_slice(&[-2.0 * sigma, 0.0, 0.0, -sigma]);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn nonconvex_needs_inertia_correction() {
+        let sol = solve_default(&mut Concave, &[0.6, 0.4]);
+        eprintln!(
+            "concave: {} x={:?} f={} it={} corrections={} λ={:?} z={:?}",
+            sol.status,
+            sol.x,
+            sol.objective,
+            sol.stats.iterations,
+            sol.stats.penalty_resolves,
+            sol.multipliers,
+            sol.bound_multipliers
+        );
+        assert_eq!(sol.status, Status::Optimal, "{}", sol.message);
+        assert!((sol.objective + 1.0).abs() < 1e-6);
+        assert!((sol.x[0] - 1.0).abs() < 1e-6 && sol.x[1].abs() < 1e-6);
+        assert!(sol.stats.penalty_resolves > 0, "no inertia correction");
+        // KKT at (1, 0): −2 + λ + z₁ = 0, 0 + λ + z₂ = 0 with z₂ < 0 (lower bound active) and
+        // z₁ ≥ 0 free to be anything on the upper bound: z₁ − z₂ = 2.
+        assert!(sol.bound_multipliers[1] < 0.0);
+        assert!(sol.kkt_residual < 1e-5);
+    }
+
+    /// The disc x² + y² ≤ 1 and the half-plane x + y ≥ 3 do not intersect: status
+    /// infeasible with a violation > 0.1 (the ∞-norm distance is ≥ (3 − √2)/2 ≈ 0.79 in one
+    /// of the two rows), reached quickly.
+    #[test]
+    fn infeasible_detected() {
+        let mut p = hs::infeasible_disc();
+        let x0 = p.start.clone();
+        let sol = solve_default(&mut p, &x0);
+        eprintln!(
+            "infeasible: {} ({}) viol={} it={}",
+            sol.status, sol.message, sol.constraint_violation, sol.stats.iterations
+        );
+        assert_eq!(sol.status, Status::Infeasible);
+        assert!(sol.constraint_violation > 0.1);
+        assert!(sol.stats.iterations < 100);
+    }
+
+    /// A deadline in the past stops the solve at once with "time budget reached".
+    #[test]
+    fn deadline_stops() {
+        let mut p = hs::hs071();
+        let x0 = p.start.clone();
+        let settings = IpmSettings {
+            deadline: Some(Instant::now()),
+            ..IpmSettings::default()
+        };
+        let sol = IpmSolver::new(settings).solve(&mut p, &x0).unwrap();
+        assert_eq!(sol.status, Status::IterationLimit);
+        assert_eq!(sol.message, "time budget reached");
+        let settings = IpmSettings {
+            max_iterations: 2,
+            ..IpmSettings::default()
+        };
+        let sol = IpmSolver::new(settings).solve(&mut p, &x0).unwrap();
+        assert_eq!(sol.status, Status::IterationLimit);
+        assert_eq!(sol.stats.iterations, 2);
+    }
+
+    /// Evaluation failures at trial points are backtracked (x* = 1.9 within 1e-6); a failure at
+    /// the starting point gives numerical_failure.
+    #[test]
+    fn evaluation_failures() {
+        let mut p = hs::failing_region();
+        let sol = solve_default(&mut p, &[0.0]);
+        eprintln!(
+            "failing: {} x={:?} it={}",
+            sol.status, sol.x, sol.stats.iterations
+        );
+        assert_eq!(sol.status, Status::Optimal, "{}", sol.message);
+        assert!((sol.x[0] - 1.9).abs() < 1e-6);
+        // λ > 0 at the active upper bound x² ≤ 3.61: −1 + λ·2x = 0 → λ = 1/3.8
+        assert!((sol.multipliers[0] - 1.0 / 3.8).abs() < 1e-5);
+        let sol = solve_default(&mut p, &[3.0]);
+        assert_eq!(sol.status, Status::NumericalFailure);
+    }
+
+    /// Second-order cones are rejected with an error naming the reason.
+    #[test]
+    fn soc_rejected() {
+        struct WithCone(hs::DenseProblem);
+        impl Nlp for WithCone {
+            fn num_variables(&self) -> usize {
+                self.0.num_variables()
+            }
+            fn num_constraints(&self) -> usize {
+                self.0.num_constraints()
+            }
+            fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+                self.0.variable_bounds(l, u)
+            }
+            fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+                self.0.constraint_bounds(l, u)
+            }
+            fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+                self.0.jacobian_structure()
+            }
+            fn soc_constraints(&self) -> Vec<SocConstraint> {
+                vec![SocConstraint {
+                    vars: vec![0, 1],
+                    factor: vec![1.0, 1.0],
+                    offset: vec![0.0, 0.0],
+                    radius: 1.0,
+                }]
+            }
+            fn objective(&mut self, x: &[f64]) -> std::result::Result<f64, EvalError> {
+                self.0.objective(x)
+            }
+            fn constraints(
+                &mut self,
+                x: &[f64],
+                g: &mut [f64],
+            ) -> std::result::Result<(), EvalError> {
+                self.0.constraints(x, g)
+            }
+            fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> std::result::Result<(), EvalError> {
+                self.0.gradient(x, g)
+            }
+            fn jacobian(&mut self, x: &[f64], v: &mut [f64]) -> std::result::Result<(), EvalError> {
+                self.0.jacobian(x, v)
+            }
+        }
+        let mut p = WithCone(hs::hs071());
+        let x0 = p.0.start.clone();
+        let err = IpmSolver::default().solve(&mut p, &x0).unwrap_err();
+        assert!(matches!(err, NlpError::Unsupported(_)), "{err}");
+    }
+}
