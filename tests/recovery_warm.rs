@@ -89,7 +89,9 @@ fn warm_start_from_a_neighbour_and_from_itself() {
     assert_eq!(warm_b.structure, cold_a.structure);
     // the same without the decaying shift: the guess jumps from B's MECO state to A's
     // trajectory after the first node (the NLP starts infeasible there)
-    // (measured: 227 instead of 163 iterations; B cold: 372) — set MECOMAP_WARM_COMPARE=1
+    // (measured: 161 against 217 iterations with the shift, the same optimum; B cold: 225 for
+    // its kept structure) — set MECOMAP_WARM_COMPARE=1; `warm_start_adaptation_comparison`
+    // compares four neighbours
     let (r, v) = b.ecef(&cfg, &dynm.earth).unwrap();
     if std::env::var_os("MECOMAP_WARM_COMPARE").is_some() {
         let mut jump = wa.clone();
@@ -136,4 +138,41 @@ fn malformed_warm_starts_are_errors() {
     // an invalid MECO condition
     w.strategy = Strategy::Drl;
     assert!(solve_recovery_warm(&cfg, &drl(1900.0, 95.0, 85.0), &dynm, &opts, &w).is_err());
+}
+
+/// The measurement behind the decaying shift of [`WarmStart::guess_for`]: neighbours B of a
+/// solved A, each warm-started from A with the shift and without it (the guess jumps from B's
+/// MECO state to A's trajectory after the first node), iterations and landing masses printed;
+/// every warm solve must converge. `cargo test --test suite warm_start_adaptation -- --ignored
+/// --nocapture`.
+#[test]
+#[ignore = "measurement: one cold and eight warm DRL solves (about 2 minutes)"]
+fn warm_start_adaptation_comparison() {
+    let (cfg, dynm, opts) = coarse();
+    let a = drl(1900.0, 50.0, 85.0);
+    let cold_a = solve_recovery_with(&cfg, &a, &dynm, &opts).unwrap();
+    show("A cold", &cold_a);
+    let wa = WarmStart::from_solution(&cold_a).unwrap();
+    let mut totals = [0usize; 2];
+    for (v, f, h) in [
+        (1950.0, 48.0, 88.0),
+        (1850.0, 52.0, 83.0),
+        (2000.0, 45.0, 90.0),
+        (1800.0, 55.0, 85.0),
+    ] {
+        let b = drl(v, f, h);
+        let shifted = solve_recovery_warm(&cfg, &b, &dynm, &opts, &wa).unwrap();
+        let (r, vel) = b.ecef(&cfg, &dynm.earth).unwrap();
+        let mut jump = wa.clone();
+        jump.phases[0].states[0][..3].copy_from_slice(&r);
+        jump.phases[0].states[0][3..6].copy_from_slice(&vel);
+        let jumped = solve_recovery_warm(&cfg, &b, &dynm, &opts, &jump).unwrap();
+        show(&format!("B {v} {f} {h} shifted"), &shifted);
+        show(&format!("B {v} {f} {h} no shift"), &jumped);
+        assert_eq!(shifted.status, Status::Optimal, "{}", shifted.message);
+        assert_eq!(jumped.status, Status::Optimal, "{}", jumped.message);
+        totals[0] += shifted.iterations;
+        totals[1] += jumped.iterations;
+    }
+    eprintln!("iterations: shifted {}, no shift {}", totals[0], totals[1]);
 }

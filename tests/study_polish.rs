@@ -4,7 +4,7 @@
 //! its two polishing attempts in the journal, `polish.json` agrees with the journal, no final
 //! record is worse than its pre-polish record, an improved one is better by more than the
 //! 0.01 kg threshold, and a second run does nothing. Expensive (the six cold solves, then
-//! twelve warm ones: about 2 minutes on the shared 2-core machine):
+//! twelve warm ones: 260–400 s in the test profile on the shared 2-core machine):
 //! `cargo test --test suite study_polish -- --ignored --nocapture`.
 
 use std::collections::BTreeMap;
@@ -55,7 +55,7 @@ fn journal(dir: &Path) -> (Vec<Line>, Vec<usize>) {
 }
 
 #[test]
-#[ignore = "expensive: 6 cold and 12 warm DRL solves (about 2 minutes)"]
+#[ignore = "expensive: 6 cold and 12 warm DRL solves (about 5 minutes)"]
 fn micro_study_polishes_from_two_neighbours() {
     let root = std::env::temp_dir().join(format!("mecomap-study-polish-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&root);

@@ -472,17 +472,17 @@ pub fn run_batch<S: SampleSolver>(
         let kept = AtomicUsize::new(0);
         let fresh: Mutex<Vec<JournalEntry<S::Record>>> = Mutex::new(Vec::new());
         // the best record so far of each id, to count the improvements live
-        let current: BTreeMap<usize, S::Record> = best_entries(&entries)
+        let current: BTreeMap<usize, &S::Record> = best_entries(&entries)
             .0
             .into_iter()
-            .map(|(id, e)| (id, e.record.clone()))
+            .map(|(id, e)| (id, &e.record))
             .collect();
         pool.install(|| {
             tasks.par_iter().for_each(|(s, from)| {
                 if stop.load(Ordering::SeqCst) {
                     return;
                 }
-                let Some(entry) = polish_attempt(solver, s, polish_round, &neigh[from], budget)
+                let Some(entry) = polish_attempt(solver, s, polish_round, neigh[from], budget)
                 else {
                     bar.inc(1);
                     return;
@@ -576,12 +576,12 @@ pub fn run_batch<S: SampleSolver>(
 /// share with a pre-polish record gets its `k` nearest successful pre-polish neighbours (itself
 /// excluded); pairs already in the journal are left out.
 #[allow(clippy::type_complexity)]
-fn polish_plan<'s, R: BatchRecord>(
-    entries: &[JournalEntry<R>],
+fn polish_plan<'s, 'e, R: BatchRecord>(
+    entries: &'e [JournalEntry<R>],
     share: &[&'s Sample],
     units: &[[f64; 3]],
     k: usize,
-) -> (Vec<(&'s Sample, usize)>, BTreeMap<usize, R>) {
+) -> (Vec<(&'s Sample, usize)>, BTreeMap<usize, &'e R>) {
     let planned = polish_pairs(entries, share, units, k);
     let done: BTreeSet<(usize, usize)> = entries
         .iter()
@@ -595,7 +595,7 @@ fn polish_plan<'s, R: BatchRecord>(
             continue;
         }
         if let Some(e) = pre.get(&from) {
-            neigh.entry(from).or_insert_with(|| e.record.clone());
+            neigh.entry(from).or_insert(&e.record);
             tasks.push((s, from));
         }
     }

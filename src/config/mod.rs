@@ -579,7 +579,9 @@ pub struct SolverConfig {
     pub max_iterations: u32,
     /// Scaled KKT tolerance.
     pub kkt_tolerance: f64,
-    /// Multistart attempts (Latin hypercube over the first-guess parameters) after a failure.
+    /// Retry attempts after a failure: odd attempts warm-start from the nearest solved
+    /// neighbours' solutions, the others from a Latin hypercube over the first-guess
+    /// parameters.
     pub multistarts: u32,
     /// First guesses solved for every sample, the best feasible optimum kept (1: the
     /// guidance-law guess only; more: also the first multistart guesses). The recovery

@@ -130,9 +130,12 @@ pub struct RecoveryOptions {
     /// collocation points otherwise (DRL nominal: n_x 7.75 g re-propagated against 7.5 g at
     /// the nodes). Default true.
     pub interior_path_points: bool,
-    /// Include the angle-of-attack row in the interior points (default true; RTLS false: its
-    /// α is held at the edge of the trimmed table, where the interpolated attitude of a
-    /// turning segment leaves the table and the solve fails).
+    /// Include the angle-of-attack row in the interior points (default true; RTLS false).
+    ///
+    /// RTLS uses neither (`rtls_from_config`): with interior points its with-entry-burn
+    /// structure ended in numerical failure / iteration limits on the nominal case (α is held
+    /// at the edge of the trimmed table there), so its between-node peaks are only measured
+    /// by the re-propagation, not bounded.
     pub interior_path_aoa: bool,
 }
 
@@ -200,6 +203,7 @@ impl RecoveryOptions {
             aoa_margin_deg: 0.1,
             unit_band: (0.7, 1.3),
             duration_scale_s: 300.0,
+            interior_path_points: false,
             interior_path_aoa: false,
             ..Self::from_config(cfg)
         };

@@ -24,6 +24,15 @@
 //! first defect). The mass shift matters when the neighbour's solution is a minimum-MECO-mass
 //! one (it starts above the MECO mass); for a feasible neighbour Δm = 0.
 //!
+//! Measured (DRL, 4 segments per phase, A = 1900 m/s, 50°, 85 km solved cold, four neighbours
+//! B up to 100 m/s, 5° and 5 km away; `warm_start_adaptation_comparison` in
+//! `tests/recovery_warm.rs`): every warm solve converged, with 908 SQP iterations in all with
+//! the shift and 856 without; three neighbours reached the same optimum either way, the fourth
+//! (2000 m/s, 45°, 90 km) a 46.6 kg better one with the shift (1652.17 against 1605.58 kg).
+//! A cold solve of one of them took 225 iterations for its kept structure (and solves both
+//! structures). The shift is kept: for polishing, the optimum reached matters more than a few
+//! iterations.
+//!
 //! # Structures
 //!
 //! Only the neighbour's structure is solved (from the warm guess); the other structure is not
