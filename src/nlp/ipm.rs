@@ -30,30 +30,41 @@
 //! dz_u = μ/(u−v) − z_u + Σ_u dv.
 //!
 //! The matrix is equilibrated (symmetric Ruiz scaling, a congruence that keeps the inertia) and
-//! factorised by clarabel's QDLDL: static AMD ordering computed once per solve, numeric
-//! refactorisation per iteration, dynamic regularisation disabled so that the inertia count is
-//! honest. Because the pivot order is static, a floor `constraint_regularisation` on δ_c for the
-//! equality rows keeps the pivots away from zero; iterative refinement against the matrix
-//! without that floor removes most of its effect.
+//! factorised by clarabel's QDLDL: static AMD ordering computed once per solve (with every
+//! constraint row that AMD would pivot before all of its variables deferred to just after its
+//! first variable, so that no row pivot is the bare −δ_c), numeric refactorisation per
+//! iteration, dynamic regularisation disabled so that the inertia count is honest. Because the
+//! pivot order is static (no Bunch–Kaufman pivoting as in MA27/MA57), a floor
+//! `constraint_regularisation` is added to δ_c on every constraint row (slack rows whose slack
+//! sits at a bound behave like equality rows); iterative refinement against the matrix without
+//! that floor removes most of its effect. The floor trades pivot stability against the accuracy
+//! of the Newton step: measured on the DRL recovery problem, 1e-9 gives wrong inertia counts
+//! (δ_w escalating to 1e2–1e5 on a Hessian whose most negative eigenvalue is ≈ −2), 1e-6 works.
 //!
-//! **Inertia correction (§3.1, Algorithm IC).** δ_w is raised (first 1e-4, then ×100; or from a
-//! third of the last value, then ×8) until the matrix has exactly n_x positive and m negative
-//! eigenvalues; δ_c = 1e-8 μ^¼ when the matrix is singular or has too few negative eigenvalues.
-//! A solve whose refined residual stays above 1e-3 (relative) is retried with a larger δ_w.
+//! **Inertia correction (§3.1, Algorithm IC).** Too many negative pivots raise δ_w (first 1e-4,
+//! then ×100; or from a third of the last value, then ×8); too few negative pivots
+//! (rank-deficient constraints) or a zero pivot raise δ_c (1e-8 μ^¼, then ×10 up to 1e-2), until
+//! the matrix has exactly n_x positive and m negative pivots. A solve whose refined residual
+//! stays above 1e-3 (relative) is retried with a larger δ_w.
 //!
 //! **Line search (§2.2–2.4).** Fraction-to-boundary rule τ = max(0.99, 1 − μ) (15) for the
 //! primal and (separately) the bound-multiplier step; backtracking filter line search on
 //! (θ, φ_μ), θ = ‖c‖₁, with the switching condition (19), the Armijo condition (20), the
 //! sufficient-decrease conditions (18), the filter augmentation (22) and α_min (23); up to
 //! `max_soc` second-order corrections (§2.4) on the first trial step. λ takes the primal step,
-//! the bound multipliers their own, followed by the safeguard (16) with κ_Σ = 1e10.
+//! the bound multipliers their own, followed by the safeguard (16) with κ_Σ = 1e10. Trial points
+//! whose evaluation fails (or is non-finite) halve the step. Bounds are relaxed by
+//! `bound_relax_factor` (IPOPT's default 1e-8), and a distance to a bound that falls to the
+//! rounding level moves that bound by ε^¾ (IPOPT's slack move).
 //!
 //! **Restoration (simplified §3.3).** When the line search fails, Levenberg–Marquardt steps on
-//! ½‖c(v)‖₂² with the interior scaling D = ρ (1 + 1/(v−l) + 1/(u−v)) (min ½‖c + J d‖² + ½ dᵀDd,
+//! ½‖c(v)‖₂² with the damping D = ρ I + μ/(v−l)² + μ/(u−v)² (min ½‖c + J d‖² + ½ dᵀDd,
 //! the same sparse factorisation) and the fraction-to-boundary rule reduce the violation until
 //! the point is acceptable to the filter and θ ≤ 0.9 θ at the start of the restoration. When
-//! the violation stalls (less than 1 % decrease over 15 restoration iterations, ρ exploding or
-//! the restoration iteration limit) the solve ends `Infeasible`.
+//! the violation stalls (less than 1 % decrease over 25 restoration iterations while the
+//! violation is stationary within the bounds, ρ exploding, or the restoration iteration limit)
+//! the solve ends `Infeasible` if the stationarity measure max_j |(J_cᵀc)_j| min(1, room_j) /
+//! ‖c‖₂ is ≤ 0.05, otherwise `NumericalFailure`.
 //!
 //! **Initial point (§3.6).** x is pushed inside its bounds by min(κ₁ max(1, |l|), κ₂ (u − l))
 //! with κ₁ = `bound_push`, κ₂ = `bound_frac`; s = g(x) pushed the same way; z = `bound_mult_init`;
@@ -108,7 +119,7 @@ pub struct IpmSettings {
     /// Maximum number of second-order corrections per iteration. Default 4.
     pub max_soc: usize,
     /// Floor of the constraint regularisation δ_c on equality rows (removed again by iterative
-    /// refinement). Default 1e-5.
+    /// refinement). Default 1e-6.
     pub constraint_regularisation: f64,
     /// Relative relaxation of all finite bounds of x and of the inequality rows, ε max(1, |b|),
     /// which gives problems whose constraints force a variable onto its bound (no strict
@@ -135,7 +146,7 @@ impl Default for IpmSettings {
             bound_frac: 1e-2,
             bound_mult_init: 1.0,
             max_soc: 4,
-            constraint_regularisation: 1e-5,
+            constraint_regularisation: 1e-6,
             bound_relax_factor: 1e-8,
             max_restoration_iterations: 100,
             verbose: false,
@@ -313,6 +324,46 @@ impl Kkt {
             logical: true,
             regularize_enable: false,
             ..QDLDLSettings::default()
+        };
+        let amd = QDLDLFactorisation::new(&csc, Some(opts.clone()))
+            .map_err(|e| format!("KKT symbolic factorisation failed: {e}"))?;
+        // Static pivoting: a constraint row pivoted before any of its variables has the pivot
+        // −δ_c, whose tiny size amplifies rounding errors; such rows are deferred to just after
+        // their first variable in the AMD order.
+        let mut row_vars: Vec<Vec<usize>> = vec![Vec::new(); dim - nx];
+        let mut var_rows: Vec<Vec<usize>> = vec![Vec::new(); nx];
+        for c in nx..dim {
+            for k in csc.colptr[c]..csc.colptr[c + 1] {
+                let r = csc.rowval[k];
+                if r < nx {
+                    row_vars[c - nx].push(r);
+                    var_rows[r].push(c);
+                }
+            }
+        }
+        let mut emitted = vec![false; dim];
+        let mut deferred = vec![false; dim];
+        let mut perm = Vec::with_capacity(dim);
+        for &k in &amd.perm {
+            if k < nx {
+                emitted[k] = true;
+                perm.push(k);
+                for &r in &var_rows[k] {
+                    if deferred[r] && !emitted[r] {
+                        emitted[r] = true;
+                        perm.push(r);
+                    }
+                }
+            } else if row_vars[k - nx].is_empty() || row_vars[k - nx].iter().any(|&v| emitted[v]) {
+                emitted[k] = true;
+                perm.push(k);
+            } else {
+                deferred[k] = true;
+            }
+        }
+        let opts = QDLDLSettings {
+            perm: Some(perm),
+            ..opts
         };
         let fact = QDLDLFactorisation::new(&csc, Some(opts))
             .map_err(|e| format!("KKT symbolic factorisation failed: {e}"))?;
@@ -738,7 +789,7 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
             for (i, r) in self.d.rows.iter().enumerate() {
                 rowdiag[i] = match *r {
                     Row::Eq => -(dc + floor),
-                    Row::Ineq(k) => -(1.0 / (sig[nx + k] + dw) + dc),
+                    Row::Ineq(k) => -(1.0 / (sig[nx + k] + dw) + dc + floor),
                     Row::Free => -1.0,
                 };
             }
@@ -748,46 +799,40 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
             }
             kkt.factor(&xdiag, &rowdiag)
         };
-        let mut dw = 0.0;
-        let mut dc = 0.0;
+        // Algorithm IC: too many negative pivots → raise δ_w; too few (rank-deficient
+        // constraints) or a zero pivot → raise δ_c
         let dc_sing = DC_BAR * self.mu.powf(0.25);
+        let dw_start = if self.dw_last == 0.0 {
+            DW_INIT
+        } else {
+            (self.dw_last / 3.0).max(DW_MIN)
+        }
+        .max(dw_min);
+        let mut dw = dw_min;
+        let mut dc = 0.0;
         let mut result = None;
-        if dw_min == 0.0 {
+        for _ in 0..80 {
             match attempt(&mut self.kkt, dw, dc, &mut self.stats) {
-                Factor::Done(p) if p == nx => result = Some((0.0, 0.0)),
-                Factor::Done(p) if p > nx => dc = dc_sing,
-                Factor::Singular => dc = dc_sing,
-                Factor::Done(_) => {}
-            }
-        }
-        if result.is_none() && dc > 0.0 && dw_min == 0.0 {
-            if let Factor::Done(p) = attempt(&mut self.kkt, dw, dc, &mut self.stats) {
-                if p == nx {
-                    result = Some((0.0, dc));
-                }
-            }
-        }
-        if result.is_none() {
-            dw = if self.dw_last == 0.0 {
-                DW_INIT
-            } else {
-                (self.dw_last / 3.0).max(DW_MIN)
-            }
-            .max(dw_min);
-            loop {
-                match attempt(&mut self.kkt, dw, dc, &mut self.stats) {
-                    Factor::Done(p) if p == nx => {
+                Factor::Done(p) if p == nx => {
+                    if dw > 0.0 {
                         self.dw_last = dw;
-                        result = Some((dw, dc));
+                    }
+                    result = Some((dw, dc));
+                    break;
+                }
+                Factor::Done(p) if p > nx && dc < 1e-2 => {
+                    dc = if dc == 0.0 { dc_sing } else { 10.0 * dc };
+                }
+                Factor::Singular if dc == 0.0 => dc = dc_sing,
+                _ => {
+                    dw = if dw == 0.0 {
+                        dw_start
+                    } else {
+                        dw * if self.dw_last == 0.0 { 100.0 } else { 8.0 }
+                    };
+                    if dw > DW_MAX {
                         break;
                     }
-                    Factor::Done(p) if p > nx && dc == 0.0 => dc = dc_sing,
-                    Factor::Singular if dc == 0.0 => dc = dc_sing,
-                    _ => {}
-                }
-                dw *= if self.dw_last == 0.0 { 100.0 } else { 8.0 };
-                if dw > DW_MAX {
-                    break;
                 }
             }
         }
@@ -860,6 +905,23 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
 
     /// The bound-multiplier safeguard (16).
     fn safeguard_z(&mut self) {
+        // slack move (IPOPT §3.5 of the implementation paper): a distance to a bound at the
+        // level of rounding errors moves the bound slightly so that the barrier stays finite
+        let em = f64::EPSILON.powf(0.75);
+        for j in 0..self.d.nv {
+            if self.d.has_lo(j) {
+                let tol = em * self.d.lo[j].abs().max(1.0);
+                if self.v[j] - self.d.lo[j] < tol {
+                    self.d.lo[j] = self.v[j] - tol;
+                }
+            }
+            if self.d.has_hi(j) {
+                let tol = em * self.d.hi[j].abs().max(1.0);
+                if self.d.hi[j] - self.v[j] < tol {
+                    self.d.hi[j] = self.v[j] + tol;
+                }
+            }
+        }
         for j in 0..self.d.nv {
             if self.d.has_lo(j) {
                 let dl = self.v[j] - self.d.lo[j];
@@ -968,6 +1030,39 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
         (GAMMA_ALPHA * a).max(1e-16)
     }
 
+    /// First-order stationarity of ½‖c‖₂² within the bounds, relative to ‖c‖₂: the largest
+    /// |∂_j|·min(1, room to move v_j downhill) over the variables, divided by ‖c‖₂ (0 at a
+    /// stationary point of the violation, O(‖J‖) elsewhere).
+    fn violation_stationarity(&self, c: &[f64]) -> f64 {
+        let g = self.jct(c);
+        let mut worst: f64 = 0.0;
+        for j in 0..self.d.nv {
+            let room = if g[j] > 0.0 {
+                self.v[j] - self.d.lo[j]
+            } else {
+                self.d.hi[j] - self.v[j]
+            };
+            worst = worst.max(g[j].abs() * room.min(1.0));
+        }
+        let cn = c.iter().map(|v| v * v).sum::<f64>().sqrt();
+        worst / cn.max(1e-300)
+    }
+
+    /// Infeasible when the violation is stationary, otherwise a numerical failure.
+    fn restoration_failed(&self, c: &[f64], why: &str) -> Resto {
+        let st = self.violation_stationarity(c);
+        if st <= 5e-2 {
+            Resto::Infeasible(format!(
+                "{why}: the constraint violation is locally minimal (stationarity {st:.1e}): locally infeasible"
+            ))
+        } else {
+            Resto::Stop(
+                Status::NumericalFailure,
+                format!("{why}; the violation is not stationary (stationarity {st:.1e})"),
+            )
+        }
+    }
+
     /// The restoration phase (module documentation).
     fn restore(&mut self, iter: &mut usize) -> Resto {
         let (nx, m) = (self.d.nx, self.d.m);
@@ -980,7 +1075,7 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
             return Resto::Success;
         }
         self.augment_filter(theta0, phi0);
-        let mut rho = 1e-4;
+        let mut rho = 1e-2;
         let mut history: Vec<f64> = Vec::new();
         let mut c = c0;
         let tau = TAU_MIN.max(1.0 - self.mu);
@@ -996,20 +1091,24 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
             let cn2: f64 = c.iter().map(|v| v * v).sum();
             history.push(cn2);
             let k = history.len();
-            if k > 15 && history[k - 1] > 0.99 * history[k - 16] {
-                return Resto::Infeasible(
-                    "restoration: the constraint violation stalls (locally infeasible)".into(),
-                );
+            self.stats.iterations = *iter;
+            if k > 25 && history[k - 1] > 0.99 * history[k - 26] {
+                if self.violation_stationarity(&c) <= 1e-3 {
+                    return self.restoration_failed(&c, "restoration stalls");
+                }
+                history.clear();
             }
             // LM step: min ½‖c + J d‖² + ½ dᵀ D d
-            let dscale: Vec<f64> = (0..self.d.nv)
+            // primal barrier Hessian μ/(v−l)² + μ/(u−v)²: keeps the steps interior
+            let mu = self.mu;
+            let bar: Vec<f64> = (0..self.d.nv)
                 .map(|j| {
-                    let mut s = 1.0;
+                    let mut s = 0.0;
                     if self.d.has_lo(j) {
-                        s += 1.0 / (self.v[j] - self.d.lo[j]);
+                        s += mu / (self.v[j] - self.d.lo[j]).powi(2);
                     }
                     if self.d.has_hi(j) {
-                        s += 1.0 / (self.d.hi[j] - self.v[j]);
+                        s += mu / (self.d.hi[j] - self.v[j]).powi(2);
                     }
                     s
                 })
@@ -1017,16 +1116,16 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
             let mut accepted = false;
             while !accepted {
                 if rho > 1e12 {
-                    return Resto::Infeasible(
-                        "restoration: no step reduces the constraint violation (locally infeasible)"
-                            .into(),
+                    return self.restoration_failed(
+                        &c,
+                        "restoration: no step reduces the constraint violation",
                     );
                 }
                 let tl = Instant::now();
                 self.kkt.set_base(None, &self.jac);
-                let xdiag: Vec<f64> = (0..nx).map(|j| rho * dscale[j]).collect();
+                let xdiag: Vec<f64> = (0..nx).map(|j| rho + bar[j]).collect();
                 let q: Vec<f64> = (0..self.d.slack_row.len())
-                    .map(|k| 1.0 / (rho * dscale[nx + k]))
+                    .map(|k| 1.0 / (rho + bar[nx + k]))
                     .collect();
                 let rowdiag: Vec<f64> = self
                     .d
@@ -1111,7 +1210,11 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
                 }
             }
         }
-        Resto::Infeasible("restoration phase did not reach a point acceptable to the filter".into())
+        let c = self.cvec(&self.v, &self.g);
+        self.restoration_failed(
+            &c,
+            "restoration phase did not reach a point acceptable to the filter",
+        )
     }
 }
 
@@ -1403,7 +1506,7 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
                 .d
                 .rows
                 .iter()
-                .map(|r| if *r == Row::Eq { floor } else { 0.0 })
+                .map(|r| if *r == Row::Free { 0.0 } else { floor })
                 .collect();
             let gphi = self.barrier_grad();
             let jl = self.jct(&self.lam);

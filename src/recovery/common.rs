@@ -150,6 +150,12 @@ impl RecoveryOptions {
             tol_optimality: cfg.solver.kkt_tolerance,
             // one line per SQP iteration on stderr, for diagnosing a solve
             verbose: std::env::var_os("MECOMAP_SQP_VERBOSE").is_some(),
+            method: match cfg.solver.method {
+                crate::config::NlpMethodChoice::Sqp => crate::nlp::NlpMethod::Sqp,
+                crate::config::NlpMethodChoice::InteriorPoint => {
+                    crate::nlp::NlpMethod::InteriorPoint
+                }
+            },
             ..SqpSettings::default()
         };
         let guidance = GuidanceSettings {
