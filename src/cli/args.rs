@@ -197,5 +197,13 @@ pub enum Command {
         /// What to benchmark: all (solver, surrogate, batch), solver, surrogate, batch, or the
         /// recovery problems (minutes): recovery, drl, rtls.
         what: Option<String>,
+        /// Recovery benchmarks: configuration (TOML) whose models and `[solver]` settings are
+        /// used (default: the built-in defaults).
+        #[arg(long, value_name = "CONFIG")]
+        config: Option<PathBuf>,
+        /// Recovery benchmarks: number of MECO conditions per strategy (≥ 5: the five fixed
+        /// conditions, then a seeded Latin hypercube over velocity and FPA).
+        #[arg(long, value_name = "N", default_value_t = 5)]
+        samples: usize,
     },
 }

@@ -87,7 +87,11 @@ pub fn dispatch(cmd: super::Cli) -> Result<()> {
         } => super::study_cmds::compare_cmd(&rtls_dir, &drl_dir, &out).map(|_| ()),
         Command::Merge { dirs, out } => merge_cmd(&dirs, &out),
         Command::Fqa { config, out } => fqa_cmd(config.as_deref(), &out),
-        Command::Bench { what } => bench_cmd(what.as_deref()),
+        Command::Bench {
+            what,
+            config,
+            samples,
+        } => bench_cmd(what.as_deref(), config.as_deref(), samples),
     }
 }
 
@@ -359,8 +363,11 @@ fn fqa_cmd(config: Option<&Path>, out: &Path) -> Result<()> {
     Ok(())
 }
 
-fn bench_cmd(what: Option<&str>) -> Result<()> {
+fn bench_cmd(what: Option<&str>, config: Option<&Path>, samples: usize) -> Result<()> {
     let what = what.unwrap_or("all");
+    if samples < 5 {
+        bail!("--samples: expected at least 5 MECO conditions, got {samples}");
+    }
     let known = [
         "all",
         "solver",
@@ -406,9 +413,12 @@ fn bench_cmd(what: Option<&str>) -> Result<()> {
         "rtls" => &[Strategy::Rtls],
         _ => &[],
     };
+    let cfg = match config {
+        Some(p) => Config::from_file(p)?,
+        None => Config::default(),
+    };
     for &s in strategies {
-        let cfg = Config::default();
-        let b = crate::study::bench::bench_recovery(&cfg, s, 2)?;
+        let b = crate::study::bench::bench_recovery(&cfg, s, 2, samples)?;
         print!("{}", crate::study::bench::format_recovery_bench(&b));
     }
     Ok(())

@@ -17,8 +17,9 @@ use super::record::{DrlTag, RtlsTag, SolveRecord};
 use super::solve::StudySolver;
 use crate::batch::SampleSolver;
 
-/// The benchmark's MECO conditions of a strategy.
-pub fn bench_samples(cfg: &Config, strategy: Strategy) -> Vec<Sample> {
+/// The benchmark's MECO conditions of a strategy: the five fixed ones, then `n − 5` points of
+/// a centred Latin hypercube (seed 1) over velocity and FPA at the nominal third variable.
+pub fn bench_samples(cfg: &Config, strategy: Strategy, n: usize) -> Vec<Sample> {
     let nom = MecoInputs::nominal(cfg, strategy);
     let (v, g) = match strategy {
         Strategy::Rtls => (cfg.domain.rtls.velocity_m_s, cfg.domain.rtls.fpa_deg),
@@ -30,6 +31,15 @@ pub fn bench_samples(cfg: &Config, strategy: Strategy) -> Vec<Sample> {
         for fg in [0.25, 0.75] {
             pts.push((at(v, fv), at(g, fg)));
         }
+    }
+    if n > pts.len() {
+        use mecomap_sampling::{Lhs, LhsKind};
+        let extra = Lhs::new(n - pts.len(), 2)
+            .kind(LhsKind::Centred)
+            .seed(1)
+            .build()
+            .unwrap_or_default();
+        pts.extend(extra.iter().map(|p| (at(v, p[0]), at(g, p[1]))));
     }
     pts.into_iter()
         .enumerate()
@@ -87,8 +97,9 @@ pub fn bench_recovery(
     cfg: &Config,
     strategy: Strategy,
     jobs: usize,
+    n: usize,
 ) -> anyhow::Result<RecoveryBench> {
-    let samples = bench_samples(cfg, strategy);
+    let samples = bench_samples(cfg, strategy, n);
     let budget = cfg.solver.time_budget_s.max(1.0) * 10.0;
     let (records, serial_s, parallel_s) = match strategy {
         Strategy::Rtls => {
