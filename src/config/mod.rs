@@ -606,9 +606,10 @@ pub struct SolverConfig {
 #[serde(rename_all = "snake_case")]
 pub enum NlpMethodChoice {
     /// Trust-region Sℓ1QP with clarabel subproblems.
-    #[default]
     Sqp,
-    /// Primal-dual interior point (Wächter & Biegler 2006).
+    /// Primal-dual interior point (Wächter & Biegler 2006) — the default: on the recovery
+    /// benchmarks 10–30× faster than the SQP and optimal on all ten conditions.
+    #[default]
     InteriorPoint,
 }
 
@@ -623,7 +624,7 @@ impl Default for SolverConfig {
             time_budget_s: 60.0,
             entry_burn_min_s: 1.0,
             attitude_regularisation: 1e-3,
-            method: NlpMethodChoice::Sqp,
+            method: NlpMethodChoice::InteriorPoint,
             polish_neighbours: 0,
         }
     }

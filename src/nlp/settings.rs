@@ -73,6 +73,11 @@ pub struct SqpSettings {
     pub deadline: Option<std::time::Instant>,
     /// The NLP solver used by [`crate::ocp::solve`]. Default [`NlpMethod::Sqp`].
     pub method: NlpMethod,
+    /// The starting point is the solution of a nearby problem (a warm start): the
+    /// interior-point method then starts with a small barrier parameter (μ₀ = 1e-4) and small
+    /// bound pushes (1e-5) instead of its cold-start defaults, so it does not leave the
+    /// neighbourhood of the given point. Ignored by the SQP. Default false.
+    pub warm_start: bool,
 }
 
 impl Default for SqpSettings {
@@ -97,6 +102,7 @@ impl Default for SqpSettings {
             verbose: false,
             deadline: None,
             method: NlpMethod::Sqp,
+            warm_start: false,
         }
     }
 }

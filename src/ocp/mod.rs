@@ -59,7 +59,7 @@ pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpS
     let sol = match settings.method {
         NlpMethod::Sqp => SqpSolver::new(settings.clone()).solve(&mut tr, &x0)?,
         NlpMethod::InteriorPoint => {
-            let ipm = IpmSettings {
+            let mut ipm = IpmSettings {
                 max_iterations: settings.max_iterations,
                 tol: settings.tol_optimality,
                 tol_feasibility: settings.tol_feasibility,
@@ -67,6 +67,11 @@ pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpS
                 deadline: settings.deadline,
                 ..IpmSettings::default()
             };
+            if settings.warm_start {
+                ipm.mu_init = 1e-4;
+                ipm.bound_push = 1e-5;
+                ipm.bound_frac = 1e-5;
+            }
             IpmSolver::new(ipm).solve(&mut tr, &x0)?
         }
     };

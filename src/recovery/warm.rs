@@ -270,6 +270,7 @@ pub fn solve_recovery_warm(
     let guess = warm.guess_for(&x0)?;
     let mut o = opts.clone();
     o.structures = vec![warm.structure];
+    o.sqp.warm_start = true;
     let strategy = inputs.strategy;
     let (mut out, kept) = solve_structures(cfg, dynm, strategy, &o, |structure| {
         Ok(match strategy {
