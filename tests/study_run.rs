@@ -260,7 +260,7 @@ fn quick_run_killed_then_resumed() {
     assert_eq!(solution_rows(&drl).len(), n);
 }
 
-/// Two shards merged equal the unsharded study's rows.
+/// Two shards merged equal the unsharded study's rows (first-round solves exactly; the same set of retried ids).
 #[test]
 #[ignore = "expensive: the quick DRL study twice (minutes in release)"]
 fn quick_shards_merge_to_the_unsharded_rows() {
@@ -285,5 +285,43 @@ fn quick_shards_merge_to_the_unsharded_rows() {
         merged.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{o}\n{e}");
-    assert_eq!(solution_rows(&merged), solution_rows(&whole.join("drl")));
+    // First-round solves are identical; a sample retried after a first-round failure is
+    // warm-started from its nearest solved neighbours, and a shard only sees its own share of
+    // them (src/batch/mod.rs, "Sharding"), so only the set of retried ids must agree.
+    let retried = |d: &Path| -> Vec<usize> {
+        let mut ids: Vec<usize> = std::fs::read_to_string(d.join("journal.jsonl"))
+            .unwrap_or_default()
+            .lines()
+            .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+            .filter(|v| v["round"].as_u64().unwrap_or(0) > 0)
+            .map(|v| v["id"].as_u64().unwrap() as usize)
+            .collect();
+        ids.sort();
+        ids.dedup();
+        ids
+    };
+    let whole_retried = retried(&whole.join("drl"));
+    let mut shard_retried = retried(&s1.join("drl"));
+    shard_retried.extend(retried(&s2.join("drl")));
+    shard_retried.sort();
+    assert_eq!(
+        whole_retried, shard_retried,
+        "the same first-round failures"
+    );
+    let first_round = |rows: Vec<String>| -> Vec<String> {
+        rows.into_iter()
+            .filter(|r| {
+                let id: usize = r.split(',').next().unwrap().parse().unwrap();
+                !whole_retried.contains(&id)
+            })
+            .collect()
+    };
+    let (m, w) = (solution_rows(&merged), solution_rows(&whole.join("drl")));
+    assert_eq!(m.len(), w.len(), "every sample recorded once");
+    let (fm, fw) = (first_round(m), first_round(w));
+    assert!(
+        fw.len() * 2 > solution_rows(&whole.join("drl")).len(),
+        "mostly first-round solves"
+    );
+    assert_eq!(fm, fw);
 }
