@@ -9,7 +9,7 @@
 //! - the brachistochrone (analytic cycloid): time within 1e-6 s.
 
 use mecomap::nlp::{NlpMethod, SqpSettings, Status};
-use mecomap::ocp::examples::{brachistochrone, VerticalLanding, G0_M_S2};
+use mecomap::ocp::examples::{brachistochrone, VerticalLanding};
 use mecomap::ocp::{self};
 
 /// The interior-point method with its scaled KKT tolerance at 1e-8. At the default 1e-6 the
@@ -25,51 +25,8 @@ fn settings() -> SqpSettings {
     }
 }
 
-/// Full-thrust burn from (h, v, m) to the touchdown velocity, integrated with the velocity as
-/// independent variable (v̇ = −g + T/m > 0): dh/dv = v/a, dm/dv = −ṁ/a; classical RK4 with
-/// 4000 steps. Returns (h_f, m_f).
-fn burn_to_touchdown(vl: &VerticalLanding, h: f64, v: f64, m: f64) -> (f64, f64) {
-    let mdot = vl.thrust_n / (G0_M_S2 * vl.isp_s);
-    let rhs = |v: f64, m: f64| {
-        let a = -vl.gravity_m_s2 + vl.thrust_n / m;
-        (v / a, -mdot / a)
-    };
-    let n = 4000;
-    let dv = (vl.touchdown_velocity_m_s - v) / n as f64;
-    let (mut h, mut m, mut v) = (h, m, v);
-    for _ in 0..n {
-        let (k1h, k1m) = rhs(v, m);
-        let (k2h, k2m) = rhs(v + 0.5 * dv, m + 0.5 * dv * k1m);
-        let (k3h, k3m) = rhs(v + 0.5 * dv, m + 0.5 * dv * k2m);
-        let (k4h, k4m) = rhs(v + dv, m + dv * k3m);
-        h += dv / 6.0 * (k1h + 2.0 * k2h + 2.0 * k3h + k4h);
-        m += dv / 6.0 * (k1m + 2.0 * k2m + 2.0 * k3m + k4m);
-        v += dv;
-    }
-    (h, m)
-}
-
-/// Shooting on the ignition altitude (free fall, then full thrust; bisection on the touchdown
-/// altitude). Returns (ignition altitude m, final mass kg).
-fn meditch_reference(vl: &VerticalLanding) -> (f64, f64) {
-    let g = vl.gravity_m_s2;
-    let hf = |hi: f64| {
-        let vi = -(vl.velocity_m_s.powi(2) + 2.0 * g * (vl.altitude_m - hi)).sqrt();
-        burn_to_touchdown(vl, hi, vi, vl.mass_kg)
-    };
-    let (mut lo, mut hi) = (0.0, vl.altitude_m);
-    assert!(hf(lo).0 < 0.0 && hf(hi).0 > 0.0, "reference bracket");
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if hf(mid).0 > 0.0 {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    let h_ign = 0.5 * (lo + hi);
-    (h_ign, hf(h_ign).1)
-}
+/// The shooting reference of the Meditch landing (shared with `val_ocp`).
+use super::val_ocp::meditch_reference;
 
 /// Two-phase vertical landing (10 segments per phase), touchdown at −2 and 0 m/s: optimal,
 /// final mass within 0.01 kg and ignition altitude within 0.5 m of the shooting reference,
@@ -81,7 +38,7 @@ fn val_ipm_vertical_landing_meditch() {
             touchdown_velocity_m_s: vf,
             ..Default::default()
         };
-        let (h_ign, mf_ref) = meditch_reference(&vl);
+        let (h_ign, mf_ref) = meditch_reference(&vl, vl.mass_kg);
         let (problem, guess) = vl.two_phase(10);
         let sol = ocp::solve(&problem, &guess, &settings()).unwrap();
         let mf = sol.phases[1].final_state()[2];
@@ -107,7 +64,7 @@ fn val_ipm_vertical_landing_meditch() {
 #[test]
 fn val_ipm_vanishing_phase() {
     let vl = VerticalLanding::default();
-    let (_, mf_ref) = meditch_reference(&vl);
+    let (_, mf_ref) = meditch_reference(&vl, vl.mass_kg);
     let (problem, guess) = vl.three_phase(10);
     let sol = ocp::solve(&problem, &guess, &settings()).unwrap();
     let mf = sol.phases[2].final_state()[2];

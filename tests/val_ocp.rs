@@ -45,7 +45,7 @@ fn burn_to_touchdown(vl: &VerticalLanding, h: f64, v: f64, m: f64) -> (f64, f64)
 /// Shooting on the ignition altitude: free fall from (h0, v0) to h_i, then full thrust; the
 /// ignition altitude is found by bisection such that the touchdown altitude is 0.
 /// Returns (ignition altitude m, final mass kg).
-fn meditch_reference(vl: &VerticalLanding, m0: f64) -> (f64, f64) {
+pub(crate) fn meditch_reference(vl: &VerticalLanding, m0: f64) -> (f64, f64) {
     let g = vl.gravity_m_s2;
     let hf = |hi: f64| {
         let vi = -(vl.velocity_m_s.powi(2) + 2.0 * g * (vl.altitude_m - hi)).sqrt();
