@@ -16,6 +16,8 @@
 
 use std::fmt;
 
+use super::NlpError;
+
 /// Failure of a user evaluation (dynamics out of their domain, table look-up out of range, …).
 ///
 /// The solver treats it like a non-finite value: a trial point that fails is rejected and the
@@ -176,4 +178,85 @@ fn lagrangian_gradient<P: Nlp + ?Sized>(
         out[c] += lambda[r] * v;
     }
     Ok(())
+}
+
+/// The data of a problem read through [`Nlp`] and checked, shared by the solvers.
+#[derive(Debug, Clone)]
+pub(crate) struct CheckedProblem {
+    pub n: usize,
+    pub m: usize,
+    pub lb: Vec<f64>,
+    pub ub: Vec<f64>,
+    pub cl: Vec<f64>,
+    pub cu: Vec<f64>,
+    pub jac: Vec<(usize, usize)>,
+    pub shapes: Vec<HessianBlockShape>,
+}
+
+/// Reads the dimensions, bounds and structures of `nlp` and checks them against `x0`: the
+/// starting point has length n and is finite; every bound pair is ordered, not NaN and not
+/// infinite on the wrong side; the Jacobian and Hessian structures stay inside the problem.
+pub(crate) fn check_problem<P: Nlp + ?Sized>(nlp: &P, x0: &[f64]) -> super::Result<CheckedProblem> {
+    let n = nlp.num_variables();
+    let m = nlp.num_constraints();
+    if x0.len() != n {
+        return Err(NlpError::Dimension {
+            what: "starting point",
+            expected: n,
+            got: x0.len(),
+        });
+    }
+    if let Some(j) = x0.iter().position(|v| !v.is_finite()) {
+        return Err(NlpError::NonFinite {
+            what: "starting point",
+            index: j,
+        });
+    }
+    let mut lb = vec![0.0; n];
+    let mut ub = vec![0.0; n];
+    nlp.variable_bounds(&mut lb, &mut ub);
+    let mut cl = vec![0.0; m];
+    let mut cu = vec![0.0; m];
+    nlp.constraint_bounds(&mut cl, &mut cu);
+    let bad = |l: f64, u: f64| {
+        l.is_nan() || u.is_nan() || l > u || l == f64::INFINITY || u == f64::NEG_INFINITY
+    };
+    for (what, lo, hi) in [("variable", &lb, &ub), ("constraint", &cl, &cu)] {
+        if let Some(i) = (0..lo.len()).find(|&i| bad(lo[i], hi[i])) {
+            return Err(NlpError::Bounds {
+                what,
+                index: i,
+                lower: lo[i],
+                upper: hi[i],
+            });
+        }
+    }
+    let jac = nlp.jacobian_structure();
+    if let Some(&(r, c)) = jac.iter().find(|&&(r, c)| r >= m || c >= n) {
+        return Err(NlpError::Structure {
+            what: "Jacobian",
+            row: r,
+            col: c,
+        });
+    }
+    let shapes = nlp.hessian_structure();
+    for s in &shapes {
+        if let Some(&v) = s.vars.iter().find(|&&v| v >= n) {
+            return Err(NlpError::Structure {
+                what: "Hessian block",
+                row: v,
+                col: v,
+            });
+        }
+    }
+    Ok(CheckedProblem {
+        n,
+        m,
+        lb,
+        ub,
+        cl,
+        cu,
+        jac,
+        shapes,
+    })
 }

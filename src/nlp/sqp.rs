@@ -738,75 +738,16 @@ impl SqpSolver {
     }
 
     fn validate<P: Nlp + ?Sized>(nlp: &P, x0: &[f64]) -> Result<Data> {
-        let n = nlp.num_variables();
-        let m = nlp.num_constraints();
-        if x0.len() != n {
-            return Err(NlpError::Dimension {
-                what: "starting point",
-                expected: n,
-                got: x0.len(),
-            });
-        }
-        if let Some(j) = x0.iter().position(|v| !v.is_finite()) {
-            return Err(NlpError::NonFinite {
-                what: "starting point",
-                index: j,
-            });
-        }
-        let mut lb = vec![0.0; n];
-        let mut ub = vec![0.0; n];
-        nlp.variable_bounds(&mut lb, &mut ub);
-        let mut cl = vec![0.0; m];
-        let mut cu = vec![0.0; m];
-        nlp.constraint_bounds(&mut cl, &mut cu);
-        for j in 0..n {
-            if lb[j].is_nan()
-                || ub[j].is_nan()
-                || lb[j] > ub[j]
-                || lb[j] == f64::INFINITY
-                || ub[j] == f64::NEG_INFINITY
-            {
-                return Err(NlpError::Bounds {
-                    what: "variable",
-                    index: j,
-                    lower: lb[j],
-                    upper: ub[j],
-                });
-            }
-        }
-        for i in 0..m {
-            if cl[i].is_nan()
-                || cu[i].is_nan()
-                || cl[i] > cu[i]
-                || cl[i] == f64::INFINITY
-                || cu[i] == f64::NEG_INFINITY
-            {
-                return Err(NlpError::Bounds {
-                    what: "constraint",
-                    index: i,
-                    lower: cl[i],
-                    upper: cu[i],
-                });
-            }
-        }
-        let jac = nlp.jacobian_structure();
-        if let Some(&(r, c)) = jac.iter().find(|&&(r, c)| r >= m || c >= n) {
-            return Err(NlpError::Structure {
-                what: "Jacobian",
-                row: r,
-                col: c,
-            });
-        }
-        let shapes = nlp.hessian_structure();
-        for s in &shapes {
-            if let Some(&v) = s.vars.iter().find(|&&v| v >= n) {
-                return Err(NlpError::Structure {
-                    what: "Hessian block",
-                    row: v,
-                    col: v,
-                });
-            }
-        }
+        let super::problem::CheckedProblem {
+            n,
+            m,
+            lb,
+            ub,
+            cl,
+            cu,
+            jac,
+            shapes,
+        } = super::problem::check_problem(nlp, x0)?;
         let socs = nlp.soc_constraints();
         for s in &socs {
             if s.vars.len() != s.factor.len() || s.vars.len() != s.offset.len() || s.vars.is_empty()
