@@ -23,6 +23,7 @@ fn coarse() -> (
 ) {
     let mut cfg = Config::default();
     cfg.solver.segments_per_phase = 4;
+    cfg.solver.aero_coast_segments = 4;
     cfg.solver.max_iterations = 150;
     let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
     let opts = RecoveryOptions::for_strategy(&cfg, Strategy::Drl);

@@ -27,6 +27,7 @@ test_points = 1
 
 [solver]
 segments_per_phase = 4
+aero_coast_segments = 4
 max_iterations = 150
 multistarts = 0
 time_budget_s = 120.0

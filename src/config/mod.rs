@@ -575,6 +575,9 @@ impl Default for PartSampling {
 pub struct SolverConfig {
     /// Hermite–Simpson segments per phase.
     pub segments_per_phase: u32,
+    /// Hermite–Simpson segments of the aerodynamic coast (it holds the load peaks and most of
+    /// the discretisation error).
+    pub aero_coast_segments: u32,
     /// SQP iteration limit.
     pub max_iterations: u32,
     /// Scaled KKT tolerance.
@@ -617,6 +620,7 @@ impl Default for SolverConfig {
     fn default() -> Self {
         Self {
             segments_per_phase: 12,
+            aero_coast_segments: 24,
             max_iterations: 200,
             kkt_tolerance: 1e-6,
             multistarts: 6,

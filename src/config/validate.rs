@@ -368,6 +368,12 @@ pub(super) fn check(c: &Config) -> Result<(), Violation> {
             format!("expected 2 to 400 segments, got {}", so.segments_per_phase),
         );
     }
+    if !(2..=400).contains(&so.aero_coast_segments) {
+        k.fail(
+            "solver.aero_coast_segments",
+            format!("expected 2 to 400 segments, got {}", so.aero_coast_segments),
+        );
+    }
     if !(1..=100_000).contains(&so.max_iterations) {
         k.fail(
             "solver.max_iterations",

@@ -137,6 +137,30 @@ pub struct RecoveryOptions {
     /// at the edge of the trimmed table there), so its between-node peaks are only measured
     /// by the re-propagation, not bounded.
     pub interior_path_aoa: bool,
+    /// Start the interior-point method from the guidance-law guess with its warm-start
+    /// settings (μ₀ = 1e-4, bound pushes 1e-5, [`SqpSettings::warm_start`]) instead of the
+    /// cold ones (μ₀ = 0.1, pushes 1e-2); when no structure then ends feasible nor with a
+    /// computed margin, everything is solved once more cold and the better result kept.
+    /// Default true (DRL); RTLS false.
+    ///
+    /// The DRL problem has several KKT points (e.g. the entry burn at 62 km or at 106 km on
+    /// the nominal case, 1616.6 vs 1556.6 kg). A cold start's large first barrier steps move
+    /// far from the guess, into whichever basin the path happens to reach: rotating the
+    /// problem about the polar axis (a 40° longitude shift, physically the same problem)
+    /// changed the result by 60 kg. From the small barrier the iterates stay in the basin of
+    /// the guess (the same 1616.04 kg with and without the shift, 12 segments) and converge
+    /// in fewer iterations (median 92 instead of 215 over 20 DRL conditions, better or equal
+    /// optima on 14 of the 17 solved by both; `mecomap bench drl --samples 20`). On RTLS it
+    /// only cost iterations (231 vs 103 median, same optima).
+    pub guess_barrier_small: bool,
+    /// Hermite–Simpson segments of the aerodynamic coast (the other phases have
+    /// `segments_per_phase`). The coast is the longest phase inside the atmosphere and holds
+    /// the load peaks; it carries most of the discretisation error. Measured on the nominal
+    /// cases (12 segments elsewhere): DRL 12 → 24 coast segments moves m_f by −2.3 kg
+    /// (1616.04 → 1613.72 kg; 48: 1613.36, 96: 1613.10) and the worst re-propagated path
+    /// violation from +0.66 % to +0.14 %; RTLS 1594.99 → 1582.75 kg, re-propagated defects
+    /// 141 m / 38 m/s → 7.9 m / 6.9 m/s, violation +21.6 % → +6.3 %.
+    pub aero_coast_segments: usize,
 }
 
 /// The DRL options (the same type as every recovery problem's).
@@ -183,6 +207,8 @@ impl RecoveryOptions {
             loads_in_ballistic_arc: false,
             interior_path_points: true,
             interior_path_aoa: true,
+            guess_barrier_small: true,
+            aero_coast_segments: (cfg.solver.aero_coast_segments as usize).max(2),
         }
     }
 }
@@ -211,6 +237,7 @@ impl RecoveryOptions {
             duration_scale_s: 300.0,
             interior_path_points: false,
             interior_path_aoa: false,
+            guess_barrier_small: false,
             ..Self::from_config(cfg)
         };
         o.guidance.glide_aoa_deg = (cfg.constraints.max_aoa_rtls_deg - 0.5).max(0.0);
@@ -383,12 +410,14 @@ pub(crate) fn assemble(
     let inf = f64::INFINITY;
     let mut ocp_phases = Vec::with_capacity(nph);
     for (k, rp) in phases.iter().enumerate() {
-        let mut ph = Phase::new(
-            names[k],
-            Arc::new(rp.clone()),
-            opts.segments_per_phase.max(2),
-        )
-        .with_state_scaling(scaling.clone());
+        // the aerodynamic coast: unpowered, attitude free (RecoveryOptions::aero_coast_segments)
+        let segments = if !rp.burning && rp.attitude == AttitudeMode::Free {
+            opts.aero_coast_segments
+        } else {
+            opts.segments_per_phase
+        };
+        let mut ph = Phase::new(names[k], Arc::new(rp.clone()), segments.max(2))
+            .with_state_scaling(scaling.clone());
         ph.state_lower = vec![-inf, -inf, -inf, -inf, -inf, -inf, dry];
         ph.state_upper = vec![inf, inf, inf, inf, inf, inf, m0];
         let nu = rp.nu();
@@ -783,6 +812,27 @@ pub(crate) fn solve_with_restarts(
         sol = next;
     }
     Ok(sol)
+}
+
+/// True when recovery result `a` is better than `b`: feasible first, then with a computed
+/// margin (infeasible side), then optimal, then the larger margin.
+pub(crate) fn better_result(a: &RecoverySolution, b: &RecoverySolution) -> bool {
+    let key = |s: &RecoverySolution| {
+        (
+            s.feasible,
+            s.min_meco_mass_kg.is_finite(),
+            s.status == Status::Optimal,
+        )
+    };
+    let (ka, kb) = (key(a), key(b));
+    let margin = |s: &RecoverySolution| {
+        if s.margin_kg.is_finite() {
+            s.margin_kg
+        } else {
+            f64::NEG_INFINITY
+        }
+    };
+    ka > kb || (ka == kb && margin(a) > margin(b))
 }
 
 /// Solves every structure of `opts.structures` (each built by `build`, which propagates its

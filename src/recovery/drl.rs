@@ -29,9 +29,12 @@
 //! divided by its physical scale (path rows by their limits, the touchdown altitude by 100 m,
 //! the touchdown velocity by 1 m/s).
 //!
-//! Solve: the SQP of [`crate::nlp`] from the guidance-law guess of [`super::guess`]; when it
-//! stops at the iteration limit (its end game converges linearly on this problem, ~240
-//! iterations for the nominal case), it is warm-started from its last iterate
+//! Solve: the NLP solver of `solver.method` (default the interior-point method of
+//! [`crate::nlp`]) from the guidance-law guess of [`super::guess`], started with the
+//! interior-point warm-start settings ([`DrlOptions::guess_barrier_small`]: the problem has
+//! several local optima and a cold start's first steps leave the basin of the guess); when
+//! nothing ends feasible nor with a computed margin, once more from the cold settings, the
+//! better kept. A solve stopped at the iteration limit is warm-started from its last iterate
 //! ([`DrlOptions::warm_restarts`]).
 
 use std::sync::Arc;
@@ -41,7 +44,7 @@ use crate::dynamics::{RecoveryDynamics, NX};
 use crate::meco::MecoInputs;
 use crate::ocp::OcpGuess;
 
-use super::common::{assemble, solve_structures, PhaseSpec};
+use super::common::{assemble, better_result, solve_structures, PhaseSpec};
 pub use super::common::{
     Attempt, DrlOptions, DrlProblem, PeakLoads, RecoveryError, RecoveryOptions, RecoveryProblem,
     RecoverySolution, Result, Structure, TouchdownReport,
@@ -192,15 +195,37 @@ pub fn solve_drl_with(
     let (r, v) = inputs.ecef(cfg, &dynm.earth)?;
     let m0 = cfg.vehicle.meco_mass_kg;
     let x0 = [r[0], r[1], r[2], v[0], v[1], v[2], m0];
-    let (out, _) = solve_structures(cfg, dynm, Strategy::Drl, opts, |structure| {
-        let mut gs = opts.guidance.clone();
-        if structure == Structure::WithoutEntryBurn {
-            gs.entry_burn_duration_s = Some(0.0);
-        }
-        let guided = propagate_guidance(dynm, &x0, &gs).map_err(|e| e.to_string())?;
-        Ok(build_drl(cfg, dynm, &x0, &guided, structure, opts))
-    });
-    Ok(out)
+    let solve = |opts: &DrlOptions| {
+        solve_structures(cfg, dynm, Strategy::Drl, opts, |structure| {
+            let mut gs = opts.guidance.clone();
+            if structure == Structure::WithoutEntryBurn {
+                gs.entry_burn_duration_s = Some(0.0);
+            }
+            let guided = propagate_guidance(dynm, &x0, &gs).map_err(|e| e.to_string())?;
+            Ok(build_drl(cfg, dynm, &x0, &guided, structure, opts))
+        })
+        .0
+    };
+    let mut o = opts.clone();
+    o.sqp.warm_start = opts.guess_barrier_small;
+    let out = solve(&o);
+    if !opts.guess_barrier_small || out.feasible || out.min_meco_mass_kg.is_finite() {
+        return Ok(out);
+    }
+    // nothing from the small barrier: once more from the cold start (DrlOptions docs)
+    o.sqp.warm_start = false;
+    let mut cold = solve(&o);
+    let time_s = out.time_s + cold.time_s;
+    let mut attempts = out.attempts.clone();
+    attempts.append(&mut cold.attempts);
+    let mut kept = if better_result(&cold, &out) {
+        cold
+    } else {
+        out
+    };
+    kept.time_s = time_s;
+    kept.attempts = attempts;
+    Ok(kept)
 }
 
 #[cfg(test)]
