@@ -272,6 +272,10 @@ pub struct SegmentVerification {
     pub defects: Defects,
     /// The propagation reached the segment end.
     pub propagated: bool,
+    /// The largest limit violation `peak/limit − 1` on this segment's samples (as
+    /// [`ViolationFractions`]; NaN in a phase without load limits or without a sample). The
+    /// mesh refinement of [`crate::recovery`] splits the segments where it is too large.
+    pub max_violation_fraction: f64,
 }
 
 /// A peak value and when it occurs.
@@ -648,6 +652,7 @@ fn verify_phase(
             end_time_s: t1,
             defects: Defects::nan(),
             propagated: false,
+            max_violation_fraction: f64::NAN,
         };
         if xk.iter().chain(xn).any(|v| !v.is_finite()) {
             fail(k, "non-finite node state".into());
@@ -692,22 +697,15 @@ fn verify_phase(
             };
             pv.peaks.add(&s);
             if let Some(l) = rp.limits {
-                let v = &mut pv.violations;
-                ViolationFractions::update(
-                    &mut v.dynamic_pressure,
-                    s.dynamic_pressure_pa / l.max_dynamic_pressure_pa - 1.0,
-                );
-                ViolationFractions::update(
-                    &mut v.heat_flux,
-                    s.heat_flux_w_m2 / l.max_heat_flux_w_m2 - 1.0,
-                );
-                ViolationFractions::update(
-                    &mut v.axial_load,
-                    s.axial_load_g / l.max_axial_load_g - 1.0,
-                );
+                let mut v = ViolationFractions::none();
+                v.dynamic_pressure = s.dynamic_pressure_pa / l.max_dynamic_pressure_pa - 1.0;
+                v.heat_flux = s.heat_flux_w_m2 / l.max_heat_flux_w_m2 - 1.0;
+                v.axial_load = s.axial_load_g / l.max_axial_load_g - 1.0;
                 if free {
-                    ViolationFractions::update(&mut v.aoa, s.aoa_deg / l.max_aoa_deg - 1.0);
+                    v.aoa = s.aoa_deg / l.max_aoa_deg - 1.0;
                 }
+                pv.violations.merge(&v);
+                ViolationFractions::update(&mut seg.max_violation_fraction, v.max());
             }
         }
         let xf = prop.x_final();

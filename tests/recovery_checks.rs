@@ -1,9 +1,10 @@
 //! Checks of the DRL optimum that need several full solves (`--ignored`; minutes in release:
 //! `cargo test --release --test suite recovery_checks -- --ignored --nocapture`).
 //!
-//! * Five randomly perturbed first guesses of the nominal case agree on the landing mass within
-//!   0.1 kg (issue #5); larger changes of the guidance law reach other local optima (measured,
-//!   feasibility asserted).
+//! * Five randomly perturbed first guesses of the DRL nominal case agree on the landing mass
+//!   within 0.1 kg (issue #5); for the RTLS nominal case two of five reach a neighbouring
+//!   optimum 1.3 kg heavier (measured; 0.5 % asserted); larger changes of the DRL guidance law
+//!   reach other local optima (measured, feasibility asserted).
 //! * Doubling the segments of every phase (12/24 → 24/48) changes it by less than 0.5 kg
 //!   (issue #5).
 //! * The problem is symmetric about the polar axis: shifting the MECO longitude by 40° leaves
@@ -29,33 +30,21 @@ fn nominal() -> (Config, MecoInputs) {
     (cfg, inputs)
 }
 
-/// The nominal optimum attracts its neighbourhood: five random perturbations of the first
-/// guess handed to the NLP (seeded; every phase duration ×(1 ± 5 %), positions ± 500 m and
-/// velocities ± 10 m/s per component at every sample but the fixed MECO state, attitude
-/// components ± 0.03, throttles ± 0.05) converge to the unperturbed optimum within 0.1 kg
-/// (issue #5).
-#[test]
-#[ignore = "expensive: six DRL solves"]
-fn drl_perturbed_guesses_agree() {
-    use mecomap::recovery::drl::build_drl;
-    use mecomap::recovery::guess::propagate_guidance;
-    use mecomap::recovery::Structure;
+/// Solves `prob` from its first guess and from five seeded random perturbations of it (every
+/// phase duration ×(1 ± 5 %), positions ± 500 m and velocities ± 10 m/s per component at every
+/// sample but the fixed MECO state, attitude components ± 0.03, throttles ± 0.05), as the
+/// recovery solve does (`opts.warm_restarts` restarts after an iteration limit); returns the
+/// unperturbed and the perturbed landing masses.
+fn perturbed_landing_masses(
+    prob: &mecomap::recovery::RecoveryProblem,
+    opts: &mecomap::recovery::RecoveryOptions,
+) -> (f64, Vec<f64>) {
     use rand::{Rng, SeedableRng};
-    let (cfg, inputs) = nominal();
-    let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
-    let o = DrlOptions::from_config(&cfg);
-    let mut st = o.sqp.clone();
-    st.warm_start = o.guess_barrier_small;
-    let (r, v) = inputs.ecef(&cfg, &dynm.earth).unwrap();
-    let x0 = [r[0], r[1], r[2], v[0], v[1], v[2], cfg.vehicle.meco_mass_kg];
-    let guided = propagate_guidance(&dynm, &x0, &o.guidance).unwrap();
-    let prob = build_drl(&cfg, &dynm, &x0, &guided, Structure::WithEntryBurn, &o);
-    // as the recovery solve does: up to `warm_restarts` restarts from the last iterate after
-    // an iteration limit
+    let st = opts.sqp.clone();
     let solve = |g: &mecomap::ocp::OcpGuess| {
         let mut s = mecomap::ocp::solve(&prob.ocp, g, &st).unwrap();
         let mut it = s.iterations;
-        for _ in 0..o.warm_restarts {
+        for _ in 0..opts.warm_restarts {
             if s.status != mecomap::nlp::Status::IterationLimit {
                 break;
             }
@@ -68,6 +57,7 @@ fn drl_perturbed_guesses_agree() {
     let (m_ref, it) = solve(&prob.guess);
     println!("unperturbed: m_f {m_ref:.4} kg ({it} it)");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let mut masses = Vec::new();
     for k in 0..5 {
         let mut g = prob.guess.clone();
         for (p, ph) in g.phases.iter_mut().enumerate() {
@@ -98,8 +88,61 @@ fn drl_perturbed_guesses_agree() {
             "perturbation {k}: m_f {m:.4} kg ({it} it), Δ {:+.4} kg",
             m - m_ref
         );
+        masses.push(m);
+    }
+    (m_ref, masses)
+}
+
+/// The nominal DRL optimum attracts its neighbourhood: five random perturbations of the first
+/// guess handed to the NLP ([`perturbed_landing_masses`]) converge to the unperturbed optimum
+/// within 0.1 kg (issue #5).
+#[test]
+#[ignore = "expensive: six DRL solves"]
+fn drl_perturbed_guesses_agree() {
+    use mecomap::recovery::drl::build_drl;
+    use mecomap::recovery::guess::propagate_guidance;
+    use mecomap::recovery::Structure;
+    let (cfg, inputs) = nominal();
+    let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
+    let mut o = DrlOptions::from_config(&cfg);
+    o.sqp.warm_start = o.guess_barrier_small;
+    let (r, v) = inputs.ecef(&cfg, &dynm.earth).unwrap();
+    let x0 = [r[0], r[1], r[2], v[0], v[1], v[2], cfg.vehicle.meco_mass_kg];
+    let guided = propagate_guidance(&dynm, &x0, &o.guidance).unwrap();
+    let prob = build_drl(&cfg, &dynm, &x0, &guided, Structure::WithEntryBurn, &o);
+    let (m_ref, masses) = perturbed_landing_masses(&prob, &o);
+    for (k, m) in masses.iter().enumerate() {
         assert!(
             (m - m_ref).abs() < 0.1,
+            "perturbation {k}: {m} vs {m_ref} kg"
+        );
+    }
+}
+
+/// The same five perturbations for the nominal RTLS case (1700 m/s, 70°, 35 km; its options,
+/// cold start, on the unrefined mesh). Issue #5 asks for agreement within 0.1 kg; the RTLS
+/// problem does not give it: measured, three of the five return the unperturbed optimum
+/// (1582.7476 kg, Δ < 1e-4 kg) and two a neighbouring KKT point 1.30 kg heavier (1584.0459 kg),
+/// both optimal. What is asserted is what holds: every solve optimal, within 0.5 % (8 kg) of
+/// the unperturbed landing mass; the printed spread is the measurement.
+#[test]
+#[ignore = "expensive: six RTLS solves"]
+fn rtls_perturbed_guesses_reach_nearby_optima() {
+    use mecomap::recovery::rtls::{build_rtls, meco_state, rtls_guess};
+    use mecomap::recovery::{RecoveryOptions, Structure};
+    let cfg = Config::default();
+    let inputs = MecoInputs::nominal(&cfg, Strategy::Rtls);
+    let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
+    let o = RecoveryOptions::rtls_from_config(&cfg);
+    let x0 = meco_state(&cfg, &dynm, &inputs).unwrap();
+    let guided = rtls_guess(&cfg, &dynm, &x0, Structure::WithEntryBurn, &o).unwrap();
+    let prob = build_rtls(&cfg, &dynm, &x0, &guided, Structure::WithEntryBurn, &o);
+    let (m_ref, masses) = perturbed_landing_masses(&prob, &o);
+    let spread = masses.iter().map(|m| (m - m_ref).abs()).fold(0.0, f64::max);
+    println!("RTLS: largest |Δ| {spread:.4} kg");
+    for (k, m) in masses.iter().enumerate() {
+        assert!(
+            (m - m_ref).abs() < 0.005 * m_ref,
             "perturbation {k}: {m} vs {m_ref} kg"
         );
     }

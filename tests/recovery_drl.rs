@@ -1,6 +1,7 @@
 //! The nominal downrange-landing case (seed 001 Tables 2–3: 1900 m/s, FPA 50°, MECO at 85 km)
 //! solved end to end: optimal, touchdown on the ground within 0.1 m (SPEC §3 tolerance), path
-//! constraints met at the nodes within 0.1 % of their limits, and a physically sensible landing
+//! constraints met at the nodes within 0.1 % of their limits and on the re-propagated
+//! trajectory within 1 % (issue #5), and a physically sensible landing
 //! mass (the seed's DRL propellant figures are a few hundred kg of the 1050 kg budget, so m_f
 //! lies between the dry mass 950 kg and the MECO mass 2000 kg).
 
@@ -53,6 +54,7 @@ fn nominal_drl_solves_to_a_feasible_optimum() {
     assert!(sol.peak_loads.axial_load_g <= c.max_axial_load_g * 1.001);
     assert!(sol.peak_loads.aoa_deg <= c.max_aoa_drl_deg * 1.001);
     assert!(sol.min_altitude_m >= -0.1);
+    assert_loads_hold_when_repropagated(&sol);
     assert!(
         sol.landing_mass_kg > 950.0 && sol.landing_mass_kg < 2000.0,
         "{}",
@@ -77,4 +79,26 @@ fn wrong_strategy_is_an_error_not_a_panic() {
         third: 85.0,
     };
     assert!(solve_drl(&cfg, &bad).is_err());
+}
+
+/// Issue #5: every path constraint holds on the re-propagated trajectory within 1 %
+/// (Dormand–Prince per segment under the interpolated control, loads sampled every 0.1 s; the
+/// mesh refinement of `recovery::refine` splits the segments where they did not).
+pub fn assert_loads_hold_when_repropagated(sol: &mecomap::recovery::RecoverySolution) {
+    let ver = mecomap::verify::verify_solution(
+        &sol.phases,
+        sol.solution.as_ref().expect("a solution"),
+        &Default::default(),
+    )
+    .expect("verification");
+    eprintln!(
+        "re-propagated: violations {:?}, defects {:?}",
+        ver.violations, ver.max_defects
+    );
+    assert!(ver.complete(), "{:?}", ver.failures);
+    assert!(
+        ver.max_violation_fraction <= 0.01,
+        "re-propagated violation {:+.2} %",
+        100.0 * ver.max_violation_fraction
+    );
 }

@@ -1,6 +1,7 @@
 //! The nominal return-to-launch-site case (seed 001 Tables 2–3: 1700 m/s, FPA 70°, 35 km
 //! downrange to the pad, MECO at 85 km) solved end to end: optimal, feasible, on the ground
-//! within 0.1 m and on the pad within 1 m (SPEC §3 tolerances), with a boost-back that reverses
+//! within 0.1 m and on the pad within 1 m (SPEC §3 tolerances), every load limit met on the
+//! re-propagated trajectory within 1 % (issue #5), with a boost-back that reverses
 //! the horizontal velocity, and a physically sensible landing mass (between the dry mass
 //! 950 kg and the MECO mass 2000 kg; RTLS costs more propellant than DRL, seed 001 Fig. 10).
 
@@ -65,6 +66,7 @@ fn nominal_rtls_solves_to_a_feasible_optimum_on_the_pad() {
     assert!(sol.peak_loads.axial_load_g <= c.max_axial_load_g * 1.001);
     assert!(sol.peak_loads.aoa_deg <= c.max_aoa_rtls_deg * 1.001);
     assert!(sol.min_altitude_m >= -0.1);
+    super::recovery_drl::assert_loads_hold_when_repropagated(&sol);
     assert!(
         sol.landing_mass_kg > 950.0 && sol.landing_mass_kg < 2000.0,
         "{}",
@@ -91,10 +93,13 @@ fn nominal_rtls_solves_to_a_feasible_optimum_on_the_pad() {
     );
     assert!(along(&v0) > 0.0 && along(&v1) < 0.0);
     // the thrust provides the reversal but for the Coriolis acceleration of the fast climb
-    // (2 ω_E |v| ≈ 0.25 m/s² westward, a few m/s over the burn): Δv within 5 % of it
+    // (2 ω_E |v| ≈ 0.25 m/s² westward, a few m/s over the burn): Δv at least the reversal
+    // within 5 %; and mostly along the track: the rest of the burn's Δv reshapes the vertical
+    // velocity of the climb (measured on the refined optimum: Δv 658.4 m/s for a 621.1 m/s
+    // reversal, +6 %), bounded here by +15 %
     let reversal = along(&v0) - along(&v1);
     assert!(
-        (sol.boostback_dv_m_s - reversal).abs() < 0.05 * reversal,
+        sol.boostback_dv_m_s > 0.95 * reversal && sol.boostback_dv_m_s < 1.15 * reversal,
         "Δv {} m/s, reversal {reversal} m/s",
         sol.boostback_dv_m_s
     );

@@ -25,6 +25,10 @@ fn coarse() -> (
     cfg.solver.segments_per_phase = 4;
     cfg.solver.aero_coast_segments = 4;
     cfg.solver.max_iterations = 150;
+    // no mesh refinement: a solution warm-started from itself is a fixed point only on a mesh
+    // that stays put (with refinement on, the self-warm solve refines further whenever the
+    // cold one stopped above the tolerance; measured: 1616.57 → 1616.75 kg)
+    cfg.solver.mesh_refinements = 0;
     let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
     let opts = RecoveryOptions::for_strategy(&cfg, Strategy::Drl);
     (cfg, dynm, opts)

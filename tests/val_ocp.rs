@@ -671,3 +671,47 @@ fn val_interior_path_points_bound_the_interpolant() {
         }
     }
 }
+
+/// A non-uniform mesh (segments halved where [`mecomap::recovery::refine`] would split them)
+/// solves the brachistochrone to the cycloid's time within 1e-5 s (the Hermite–Simpson error
+/// at 10 segments is ~3e-7 s, `val_mesh_refinement`); its [`ocp::OcpSolution::to_guess`] is
+/// exact on the non-uniform mesh (τ from the collocation times: the initial point of the
+/// guess is the solution's scaled point within 1e-12); and the solution carried onto a finer
+/// non-uniform mesh by [`mecomap::recovery::refine::guess_on_meshes`] converges to the same
+/// time.
+#[test]
+fn val_non_uniform_mesh_and_its_guess() {
+    let tref = cycloid(2.0, 1.0, 9.81).0;
+    let (mut problem, guess) = brachistochrone(2.0, 1.0, 9.81, 10);
+    let mesh = vec![0.05, 0.05, 0.1, 0.2, 0.2, 0.1, 0.1, 0.05, 0.05, 0.1];
+    assert!((mesh.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+    problem.phases[0].mesh = mesh;
+    let sol = ocp::solve(&problem, &guess, &settings()).unwrap();
+    assert_eq!(sol.status, Status::Optimal, "{}", sol.message);
+    let t = sol.phases[0].duration;
+    eprintln!("non-uniform mesh: T={t:.9} ref={tref:.9}");
+    assert!((t - tref).abs() < 1e-5, "{t} vs {tref}");
+    let tr = Transcription::new(&problem).unwrap();
+    let x = tr.initial_point(&sol.to_guess()).unwrap();
+    let dmax = x
+        .iter()
+        .zip(&sol.nlp.x)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(dmax < 1e-12, "round trip of the guess: {dmax}");
+    // onto a finer mesh (the 0.2 segments split in four)
+    let finer: Vec<f64> = problem.phases[0]
+        .mesh
+        .iter()
+        .flat_map(|&s| if s > 0.15 { vec![s / 4.0; 4] } else { vec![s] })
+        .collect();
+    let g2 = mecomap::recovery::refine::guess_on_meshes(&sol, std::slice::from_ref(&finer));
+    problem.phases[0].mesh = finer;
+    let sol2 = ocp::solve(&problem, &g2, &settings()).unwrap();
+    assert_eq!(sol2.status, Status::Optimal, "{}", sol2.message);
+    eprintln!(
+        "finer: T={:.9} in {} iterations (cold: {})",
+        sol2.phases[0].duration, sol2.iterations, sol.iterations
+    );
+    assert!((sol2.phases[0].duration - tref).abs() < 1e-5);
+}

@@ -637,6 +637,18 @@ fn solve_cmd(a: &MecoArgs, json: bool, trajectory: Option<&Path>) -> Result<()> 
     if let Some(p) = trajectory {
         println!("  time history → {}", p.display());
     }
+    for a in &sol.attempts {
+        println!(
+            "  attempt {}: {}{}, m_f {:.2} kg, {} iterations, {:.2} s — {}",
+            a.structure.as_str(),
+            a.status,
+            if a.feasible { ", feasible" } else { "" },
+            a.landing_mass_kg,
+            a.iterations,
+            a.time_s,
+            a.message
+        );
+    }
     println!("  {} SQP iterations, {:.2} s", sol.iterations, sol.time_s);
     Ok(())
 }

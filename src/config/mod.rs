@@ -578,6 +578,11 @@ pub struct SolverConfig {
     /// Hermite–Simpson segments of the aerodynamic coast (it holds the load peaks and most of
     /// the discretisation error).
     pub aero_coast_segments: u32,
+    /// Passes of mesh refinement where the re-propagated loads exceed a limit by more than
+    /// `refine_violation_fraction` (0: none).
+    pub mesh_refinements: u32,
+    /// Largest re-propagated load violation `peak/limit − 1` left unrefined.
+    pub refine_violation_fraction: f64,
     /// SQP iteration limit.
     pub max_iterations: u32,
     /// Scaled KKT tolerance.
@@ -621,6 +626,8 @@ impl Default for SolverConfig {
         Self {
             segments_per_phase: 12,
             aero_coast_segments: 24,
+            mesh_refinements: 3,
+            refine_violation_fraction: 0.001,
             max_iterations: 200,
             kkt_tolerance: 1e-6,
             multistarts: 6,

@@ -374,6 +374,19 @@ pub(super) fn check(c: &Config) -> Result<(), Violation> {
             format!("expected 2 to 400 segments, got {}", so.aero_coast_segments),
         );
     }
+    if so.mesh_refinements > 10 {
+        k.fail(
+            "solver.mesh_refinements",
+            format!("expected 0 to 10 passes, got {}", so.mesh_refinements),
+        );
+    }
+    k.within(
+        "solver.refine_violation_fraction",
+        so.refine_violation_fraction,
+        1e-4,
+        0.5,
+        "",
+    );
     if !(1..=100_000).contains(&so.max_iterations) {
         k.fail(
             "solver.max_iterations",

@@ -75,5 +75,10 @@ pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpS
             IpmSolver::new(ipm).solve(&mut tr, &x0)?
         }
     };
+    if settings.verbose && sol.constraint_violation > settings.tol_feasibility {
+        for (e, what) in tr.worst_rows(&sol.constraints, 8) {
+            eprintln!("violated {e:.3e}: {what}");
+        }
+    }
     Ok(tr.extract(&sol))
 }

@@ -144,8 +144,18 @@ impl OcpSolution {
                 .iter()
                 .map(|p| PhaseGuess {
                     duration: p.duration,
-                    tau: (0..p.times.len())
-                        .map(|j| j as f64 / (p.times.len() - 1).max(1) as f64)
+                    // τ of every collocation point (the mesh need not be uniform)
+                    tau: p
+                        .times
+                        .iter()
+                        .enumerate()
+                        .map(|(j, t)| {
+                            if p.duration > 0.0 {
+                                ((t - p.start_time) / p.duration).clamp(0.0, 1.0)
+                            } else {
+                                j as f64 / (p.times.len() - 1).max(1) as f64
+                            }
+                        })
                         .collect(),
                     states: p.states.clone(),
                     controls: p.controls.clone(),

@@ -852,6 +852,72 @@ impl<'a> Transcription<'a> {
         }
     }
 
+    /// What constraint row `row` is (phase, segment or point, kind, component), for
+    /// diagnostics.
+    pub fn describe_row(&self, row: usize) -> String {
+        for (p, l) in self.layout.iter().enumerate() {
+            let ph = &self.ocp.phases[p].name;
+            let nd = 2 * l.nx * self.ocp.phases[p].mesh.len();
+            if row >= l.defect_row && row < l.defect_row + nd {
+                let r = row - l.defect_row;
+                let (k, kind, i) = (r / (2 * l.nx), r % (2 * l.nx) / l.nx, r % l.nx);
+                let kind = if kind == 0 { "Hermite" } else { "Simpson" };
+                return format!("phase {p} ({ph}) segment {k}: {kind} defect of state {i}");
+            }
+            let npath = l.np * l.path_pts.len();
+            if row >= l.path_row && row < l.path_row + npath {
+                let r = row - l.path_row;
+                return format!(
+                    "phase {p} ({ph}) point {}: path row {}",
+                    l.path_pts[r / l.np.max(1)],
+                    r % l.np.max(1)
+                );
+            }
+            let nq = l.qrows.len();
+            if nq > 0 && row >= l.qpath_row && row < l.qpath_row + nq * l.qpts.len() {
+                let r = row - l.qpath_row;
+                return format!(
+                    "phase {p} ({ph}) interior point {} of segment {}: path row {}",
+                    r / nq,
+                    l.qpts[r / nq].0,
+                    l.qrows[r % nq]
+                );
+            }
+            if let Some(lr) = l.link_row {
+                if row >= lr && row < lr + l.nx {
+                    return format!("phase {p} ({ph}): link of state {}", row - lr);
+                }
+            }
+        }
+        for (e, el) in self.events.iter().enumerate() {
+            if row >= el.row && row < el.row + el.nout {
+                return format!(
+                    "event {e} ({}) output {}",
+                    self.ocp.events[e].name,
+                    row - el.row
+                );
+            }
+        }
+        format!("row {row}")
+    }
+
+    /// The `n` constraint rows of `g` farthest outside their bounds, described
+    /// ([`Transcription::describe_row`]) with their scaled violation, largest first.
+    pub fn worst_rows(&self, g: &[f64], n: usize) -> Vec<(f64, String)> {
+        let m = g.len();
+        let (mut lo, mut hi) = (vec![0.0; m], vec![0.0; m]);
+        self.constraint_bounds(&mut lo, &mut hi);
+        let mut v: Vec<(f64, usize)> = (0..m)
+            .map(|i| ((lo[i] - g[i]).max(g[i] - hi[i]).max(0.0), i))
+            .filter(|(e, _)| *e > 0.0)
+            .collect();
+        v.sort_by(|a, b| b.0.total_cmp(&a.0));
+        v.into_iter()
+            .take(n)
+            .map(|(e, i)| (e, self.describe_row(i)))
+            .collect()
+    }
+
     /// The NLP starting point of a guess (interpolated linearly onto the collocation points).
     pub fn initial_point(&self, guess: &OcpGuess) -> Result<Vec<f64>> {
         let mut x = vec![0.0; self.n];

@@ -161,6 +161,25 @@ pub struct RecoveryOptions {
     /// violation from +0.66 % to +0.14 %; RTLS 1594.99 → 1582.75 kg, re-propagated defects
     /// 141 m / 38 m/s → 7.9 m / 6.9 m/s, violation +21.6 % → +6.3 %.
     pub aero_coast_segments: usize,
+    /// Passes of mesh refinement on the kept optimum ([`super::refine`]): the segments whose
+    /// re-propagated loads exceed a limit by more than `refine_violation_fraction` are split
+    /// and the problem solved again from the optimum (config `solver.mesh_refinements`,
+    /// default 3; 0: none).
+    pub mesh_refinements: usize,
+    /// Largest re-propagated violation `peak/limit − 1` left unrefined (config
+    /// `solver.refine_violation_fraction`, default 0.001).
+    pub refine_violation_fraction: f64,
+    /// Sℓ1QP iterations run before the interior-point method in each refinement pass (0:
+    /// none; default 10). The new collocation points start off the constraints (the
+    /// between-node peaks); from there the interior-point method's restoration ended locally
+    /// infeasible on the RTLS nominal case (the α rows of the split glide segments), while
+    /// the SQP's elastic subproblems cope with inconsistent linearisations: after 10 SQP
+    /// iterations the interior-point method converged ([`super::refine`]).
+    pub refine_sqp_iterations: usize,
+    /// Sℓ1QP iterations run before the interior-point method in the main solves (0: none,
+    /// the default; measured on the RTLS nominal case with 10: 512 instead of 340 iterations,
+    /// so the main solves do without).
+    pub sqp_lead_iterations: usize,
 }
 
 /// The DRL options (the same type as every recovery problem's).
@@ -209,6 +228,10 @@ impl RecoveryOptions {
             interior_path_aoa: true,
             guess_barrier_small: true,
             aero_coast_segments: (cfg.solver.aero_coast_segments as usize).max(2),
+            mesh_refinements: cfg.solver.mesh_refinements as usize,
+            refine_violation_fraction: cfg.solver.refine_violation_fraction,
+            refine_sqp_iterations: 10,
+            sqp_lead_iterations: 0,
         }
     }
 }
@@ -793,11 +816,42 @@ pub(crate) fn assess(
 /// numerical failure, it is warm-started from its last iterate up to `opts.warm_restarts`
 /// times (a restart resets the trust region and the penalty, which the slow, linearly
 /// convergent end game of the convexified SQP benefits from). Iterations and times add up.
+///
+/// With `sqp_lead` > 0 and the interior-point method chosen, that many Sℓ1QP iterations run
+/// first and the interior-point method starts from their last iterate (when it is finite):
+/// the SQP's elastic subproblems cope with a start far outside the constraints
+/// ([`RecoveryOptions::refine_sqp_iterations`]).
 pub(crate) fn solve_with_restarts(
     prob: &RecoveryProblem,
     opts: &RecoveryOptions,
+    sqp_lead: usize,
 ) -> Result<OcpSolution> {
-    let mut sol = ocp::solve(&prob.ocp, &prob.guess, &opts.sqp)?;
+    let mut lead = None;
+    if sqp_lead > 0 && opts.sqp.method == crate::nlp::NlpMethod::InteriorPoint {
+        let mut st = opts.sqp.clone();
+        st.method = crate::nlp::NlpMethod::Sqp;
+        st.max_iterations = sqp_lead;
+        let s = ocp::solve(&prob.ocp, &prob.guess, &st)?;
+        if s.phases.iter().all(|p| {
+            p.states
+                .iter()
+                .chain(&p.controls)
+                .flatten()
+                .all(|v| v.is_finite())
+        }) {
+            lead = Some(s);
+        }
+    }
+    let mut sol = match &lead {
+        Some(l) => {
+            let mut s = ocp::solve(&prob.ocp, &l.to_guess(), &opts.sqp)?;
+            s.iterations += l.iterations;
+            s.stats.iterations += l.stats.iterations;
+            s.stats.time_total_s += l.stats.time_total_s;
+            s
+        }
+        None => ocp::solve(&prob.ocp, &prob.guess, &opts.sqp)?,
+    };
     for _ in 0..opts.warm_restarts {
         if !matches!(
             sol.status,
@@ -872,7 +926,7 @@ pub(crate) fn solve_structures(
                 continue;
             }
         };
-        let sol = match solve_with_restarts(&prob, opts) {
+        let sol = match solve_with_restarts(&prob, opts, opts.sqp_lead_iterations) {
             Ok(s) => s,
             Err(e) => {
                 messages.push(format!("{}: {e}", structure.as_str()));
@@ -907,7 +961,17 @@ pub(crate) fn solve_structures(
         }
     }
     let mut kept = None;
-    if let Some((prob, sol, a)) = best {
+    if let Some(b) = best {
+        // iterations of the kept solve and of every refinement pass
+        let mut iterations = b.1.iterations;
+        let (prob, sol, a) = if b.2.feasible && opts.mesh_refinements > 0 {
+            let (p, s, a, mut passes) = super::refine::refine(cfg, dynm, opts, b);
+            iterations += passes.iter().map(|a| a.iterations).sum::<usize>();
+            out.attempts.append(&mut passes);
+            (p, s, a)
+        } else {
+            b
+        };
         out.structure = Some(prob.structure);
         out.status = sol.status;
         out.message = sol.message.clone();
@@ -922,7 +986,7 @@ pub(crate) fn solve_structures(
         out.max_path_violation_fraction = a.violation;
         out.min_altitude_m = a.min_altitude_m;
         out.touchdown = a.touchdown;
-        out.iterations = sol.iterations;
+        out.iterations = iterations;
         out.solution = Some(sol);
         out.phases = prob.phases.clone();
         if !out.feasible && opts.margin_problem {
@@ -1021,7 +1085,7 @@ fn shortfall(
     let mut sol = None;
     for g in [lift(&prob.guess), lift(guess)] {
         var.guess = g;
-        if let Ok(s) = solve_with_restarts(&var, opts) {
+        if let Ok(s) = solve_with_restarts(&var, opts, 0) {
             let ok = s.status == Status::Optimal;
             out.iterations += s.iterations;
             sol = Some(s);

@@ -207,9 +207,14 @@ pub fn solve_drl_with(
         .0
     };
     let mut o = opts.clone();
-    o.sqp.warm_start = opts.guess_barrier_small;
+    o.sqp.warm_start = opts.sqp.warm_start || opts.guess_barrier_small;
     let out = solve(&o);
-    if !opts.guess_barrier_small || out.feasible || out.min_meco_mass_kg.is_finite() {
+    // (a caller who asked for warm-start settings gets no cold fallback)
+    if !opts.guess_barrier_small
+        || opts.sqp.warm_start
+        || out.feasible
+        || out.min_meco_mass_kg.is_finite()
+    {
         return Ok(out);
     }
     // nothing from the small barrier: once more from the cold start (DrlOptions docs)

@@ -8,6 +8,7 @@
 //! - [`drl`]: the downrange-landing problem and [`drl::solve_drl`].
 //! - [`rtls`]: the return-to-launch-site problem and [`rtls::solve_rtls`]; its boost-back
 //!   first guess is in [`rtls_guess`].
+//! - [`refine`]: mesh refinement where the re-propagated loads exceed their limits.
 //! - [`warm`]: warm starts from a solved neighbour ([`solve_recovery_warm`]).
 //!
 //! [`solve_recovery`] dispatches on the strategy of the MECO inputs.
@@ -16,6 +17,7 @@ pub mod common;
 pub mod drl;
 pub mod guess;
 pub mod phase;
+pub mod refine;
 pub mod rtls;
 pub mod rtls_guess;
 pub mod warm;

@@ -33,6 +33,13 @@
 //! structures). The shift is kept: for polishing, the optimum reached matters more than a few
 //! iterations.
 //!
+//! # Mesh
+//!
+//! The warm problem is transcribed on the neighbour's mesh, rebuilt from the τ of its
+//! collocation points (segment end points at the even indices): a neighbour refined where its
+//! loads needed it ([`super::refine`]) hands its refinement on, and a solution warm-started from
+//! itself is its own optimum again.
+//!
 //! # Structures
 //!
 //! Only the neighbour's structure is solved (from the warm guess); the other structure is not
@@ -121,7 +128,7 @@ pub fn phase_count(strategy: Strategy, structure: Structure) -> usize {
 
 impl WarmStart {
     /// The warm start of a solved recovery problem: its kept structure and solution (the
-    /// collocation points, τ uniform as on the transcription's uniform mesh). `None` without
+    /// collocation points at their τ; [`solve_recovery_warm`] rebuilds the mesh from them). `None` without
     /// a solution or structure, or when a value is not finite (it could not be stored in JSON).
     pub fn from_solution(sol: &RecoverySolution) -> Option<Self> {
         let structure = sol.structure?;
@@ -273,14 +280,21 @@ pub fn solve_recovery_warm(
     o.sqp.warm_start = true;
     let strategy = inputs.strategy;
     let (mut out, kept) = solve_structures(cfg, dynm, strategy, &o, |structure| {
-        Ok(match strategy {
+        let mut prob = match strategy {
             Strategy::Drl => {
                 super::drl::build_drl_warm(cfg, dynm, &x0, guess.clone(), structure, &o)
             }
             Strategy::Rtls => {
                 super::rtls::build_rtls_warm(cfg, dynm, &x0, guess.clone(), structure, &o)
             }
-        })
+        };
+        // the neighbour's mesh (refined where its loads needed it, `super::refine`)
+        for (ph, wp) in prob.ocp.phases.iter_mut().zip(&warm.phases) {
+            if let Some(m) = mesh_of(&wp.tau) {
+                ph.mesh = m;
+            }
+        }
+        Ok(prob)
     });
     if strategy == Strategy::Rtls {
         if let (Some(prob), Some(sol)) = (kept, &out.solution) {
@@ -288,6 +302,21 @@ pub fn solve_recovery_warm(
         }
     }
     Ok(out)
+}
+
+/// The mesh fractions of a phase from the τ of its collocation points (end points at the
+/// even indices), or `None` when they do not form a mesh (even count, a non-positive
+/// segment, too many segments).
+fn mesh_of(tau: &[f64]) -> Option<Vec<f64>> {
+    if tau.len() < 3 || tau.len().is_multiple_of(2) {
+        return None;
+    }
+    let m: Vec<f64> = tau.windows(3).step_by(2).map(|w| w[2] - w[0]).collect();
+    let total: f64 = m.iter().sum();
+    let ok = m.len() <= super::refine::MAX_SEGMENTS_PER_PHASE
+        && m.iter().all(|s| s.is_finite() && *s > 0.0)
+        && (total - 1.0).abs() < 1e-9;
+    ok.then(|| m.iter().map(|s| s / total).collect())
 }
 
 #[cfg(test)]
@@ -327,6 +356,14 @@ mod tests {
         assert_eq!(g.phases[1].states[3][0], w.phases[1].states[3][0]);
         assert!((g.phases[2].states[4][6] - (w.phases[2].states[4][6] + 10.0)).abs() < 1e-12);
         assert!((w.final_mass_kg() - 1996.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_mesh_is_rebuilt_from_the_collocation_points() {
+        let tau = [0.0, 0.125, 0.25, 0.375, 0.5, 0.75, 1.0];
+        assert_eq!(mesh_of(&tau), Some(vec![0.25, 0.25, 0.5]));
+        assert_eq!(mesh_of(&tau[..6]), None);
+        assert_eq!(mesh_of(&[0.0, 0.0, 0.0, 0.5, 1.0]), None);
     }
 
     #[test]
