@@ -326,3 +326,78 @@ fn quick_shards_merge_to_the_unsharded_rows() {
     );
     assert_eq!(fm, fw);
 }
+
+/// Issue #5: a batch of 30 MECO conditions spread over each domain (RTLS: a 30-point Latin
+/// hypercube over velocity, FPA and downrange; DRL: 15 per velocity part over velocity, FPA
+/// and altitude), solved with the default models and solver settings through `mecomap run`:
+/// at least 95 % end `optimal` — feasible, or infeasible with a computed minimum MECO mass
+/// (negative margin) — no panic (the run exits 0 with every sample recorded), and every other
+/// row carries a status and a reason. Prints the re-propagated path-limit excess of each row
+/// (the `reason` column) for the record.
+#[test]
+#[ignore = "expensive: 60 full recovery solves (about 10 minutes in release on 2 cores)"]
+fn batch_of_thirty_per_strategy_ends_optimal() {
+    let dir = tmp("thirty");
+    let cfg = dir.join("thirty.toml");
+    std::fs::write(
+        &cfg,
+        r#"[study]
+name = "thirty"
+strategies = ["rtls", "drl"]
+seed = 30
+
+[sampling.rtls]
+lhs_samples = 30
+vertices = false
+test_points = 1
+
+[sampling.drl]
+lhs_samples = 15
+vertices = false
+test_points = 1
+"#,
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let (c, o, e) = mecomap(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(c, 0, "{o}\n{e}");
+    for s in ["rtls", "drl"] {
+        let text = std::fs::read_to_string(out.join(s).join("solutions.csv")).unwrap();
+        let mut lines = text.lines();
+        let head = mecomap::table::split_csv(lines.next().unwrap());
+        let col = |n: &str| head.iter().position(|h| h == n).unwrap();
+        let (ks, kr, kf, km, kk) = (
+            col("status"),
+            col("reason"),
+            col("feasible"),
+            col("min_meco_mass_kg"),
+            col("kind"),
+        );
+        let rows: Vec<Vec<String>> = lines
+            .map(mecomap::table::split_csv)
+            .filter(|r: &Vec<String>| r[kk] != "test")
+            .collect();
+        assert!(rows.len() >= 30, "{s}: {} design rows", rows.len());
+        let ok = rows
+            .iter()
+            .filter(|r| {
+                r[ks] == "optimal"
+                    && (r[kf] == "true" || r[km].parse::<f64>().is_ok_and(f64::is_finite))
+            })
+            .count();
+        for r in &rows {
+            println!("{s} {}: {} {} — {}", r[0], r[ks], r[kf], r[kr]);
+            assert!(!r[ks].is_empty(), "{s}: a row without status");
+            if r[ks] != "optimal" {
+                assert!(!r[kr].is_empty(), "{s} {}: a failure without reason", r[0]);
+            }
+        }
+        println!("{s}: {ok} of {} optimal", rows.len());
+        assert!(
+            ok as f64 >= 0.95 * rows.len() as f64,
+            "{s}: {ok} of {} optimal",
+            rows.len()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
