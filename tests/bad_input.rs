@@ -127,6 +127,20 @@ fn nan_in_config() {
 }
 
 #[test]
+fn mesh_refinement_settings_out_of_range() {
+    config_error(
+        "refinements.toml",
+        "[solver]\nmesh_refinements = 11\n",
+        &["solver.mesh_refinements", "0 to 10"],
+    );
+    config_error(
+        "refine_tol.toml",
+        "[solver]\nrefine_violation_fraction = 0.0\n",
+        &["solver.refine_violation_fraction"],
+    );
+}
+
+#[test]
 fn missing_file() {
     let (code, _, err) = mecomap(&["propagate", "--config", "/nonexistent/mecomap.toml"]);
     assert_eq!(code, 2);
