@@ -176,10 +176,6 @@ pub struct RecoveryOptions {
     /// the SQP's elastic subproblems cope with inconsistent linearisations: after 10 SQP
     /// iterations the interior-point method converged ([`super::refine`]).
     pub refine_sqp_iterations: usize,
-    /// Sℓ1QP iterations run before the interior-point method in the main solves (0: none,
-    /// the default; measured on the RTLS nominal case with 10: 512 instead of 340 iterations,
-    /// so the main solves do without).
-    pub sqp_lead_iterations: usize,
 }
 
 /// The DRL options (the same type as every recovery problem's).
@@ -231,7 +227,6 @@ impl RecoveryOptions {
             mesh_refinements: cfg.solver.mesh_refinements as usize,
             refine_violation_fraction: cfg.solver.refine_violation_fraction,
             refine_sqp_iterations: 10,
-            sqp_lead_iterations: 0,
         }
     }
 }
@@ -926,7 +921,9 @@ pub(crate) fn solve_structures(
                 continue;
             }
         };
-        let sol = match solve_with_restarts(&prob, opts, opts.sqp_lead_iterations) {
+        // (no SQP lead here: measured on the RTLS nominal case, 10 lead iterations cost 512
+        // instead of 340 iterations)
+        let sol = match solve_with_restarts(&prob, opts, 0) {
             Ok(s) => s,
             Err(e) => {
                 messages.push(format!("{}: {e}", structure.as_str()));
