@@ -1,4 +1,4 @@
-//! Checks of the DRL optimum that need several full solves (`--ignored`; minutes in release:
+//! Checks of the DRL and RTLS optima that need several full solves (`--ignored`; minutes in release:
 //! `cargo test --release --test suite recovery_checks -- --ignored --nocapture`).
 //!
 //! * Five randomly perturbed first guesses of the DRL nominal case agree on the landing mass
@@ -6,7 +6,9 @@
 //!   optimum 1.3 kg heavier (measured; 0.5 % asserted); larger changes of the DRL guidance law
 //!   reach other local optima (measured, feasibility asserted).
 //! * Doubling the segments of every phase (12/24 → 24/48) changes it by less than 0.5 kg
-//!   (issue #5).
+//!   (issue #5); for RTLS, doubling the refined mesh of the reported optimum does (0.0035 kg).
+//! * Through the whole pipeline (with mesh refinement) the five RTLS perturbations end 0.159 kg
+//!   apart at most (3 of 5 within 1e-4 kg): two neighbouring optima, each mesh-converged.
 //! * The problem is symmetric about the polar axis: shifting the MECO longitude by 40° leaves
 //!   the landing mass unchanged (0.05 kg: solver tolerance) and shifts the landing longitude
 //!   by 40° and keeps the landing latitude (both within 5e-3°, about 550 m: the landing point
@@ -39,7 +41,6 @@ fn perturbed_landing_masses(
     prob: &mecomap::recovery::RecoveryProblem,
     opts: &mecomap::recovery::RecoveryOptions,
 ) -> (f64, Vec<f64>) {
-    use rand::{Rng, SeedableRng};
     let st = opts.sqp.clone();
     let solve = |g: &mecomap::ocp::OcpGuess| {
         let mut s = mecomap::ocp::solve(&prob.ocp, g, &st).unwrap();
@@ -56,9 +57,25 @@ fn perturbed_landing_masses(
     };
     let (m_ref, it) = solve(&prob.guess);
     println!("unperturbed: m_f {m_ref:.4} kg ({it} it)");
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let mut masses = Vec::new();
-    for k in 0..5 {
+    for (k, g) in perturbed_guesses(prob).iter().enumerate() {
+        let (m, it) = solve(g);
+        println!(
+            "perturbation {k}: m_f {m:.4} kg ({it} it), Δ {:+.4} kg",
+            m - m_ref
+        );
+        masses.push(m);
+    }
+    (m_ref, masses)
+}
+
+/// The five seeded random perturbations of `prob`'s first guess of
+/// [`perturbed_landing_masses`].
+fn perturbed_guesses(prob: &mecomap::recovery::RecoveryProblem) -> Vec<mecomap::ocp::OcpGuess> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let mut out = Vec::new();
+    for _ in 0..5 {
         let mut g = prob.guess.clone();
         for (p, ph) in g.phases.iter_mut().enumerate() {
             ph.duration *= 1.0 + rng.gen_range(-0.05..0.05);
@@ -83,14 +100,9 @@ fn perturbed_landing_masses(
                 }
             }
         }
-        let (m, it) = solve(&g);
-        println!(
-            "perturbation {k}: m_f {m:.4} kg ({it} it), Δ {:+.4} kg",
-            m - m_ref
-        );
-        masses.push(m);
+        out.push(g);
     }
-    (m_ref, masses)
+    out
 }
 
 /// The nominal DRL optimum attracts its neighbourhood: five random perturbations of the first
@@ -274,4 +286,144 @@ fn drl_margin_is_continuous_across_the_budget_boundary() {
         steps.iter().all(|d| d.abs() <= 2.0 * median),
         "no jump: steps {steps:?}"
     );
+}
+
+/// The reported RTLS result from the five perturbed first guesses of
+/// [`rtls_perturbed_guesses_reach_nearby_optima`], each through the whole pipeline (solve,
+/// mesh refinement from the re-propagated loads). Issue #5 asks for agreement within 0.1 kg.
+/// Measured: the refinement brings the two coarse optima 1.30 kg apart (1582.7476 and
+/// 1584.0459 kg) to 0.159 kg apart — three of the five perturbations return the unperturbed
+/// 1571.4694 kg (Δ < 1e-4 kg, 96 segments), two 1571.6287 kg (95 segments): within 0.1 kg
+/// for 3 of 5, not for all. Doubling either refined mesh moves its optimum by little (+0.0035
+/// and +0.0234 kg, printed), so the 0.16 kg is a neighbouring local optimum of the continuous
+/// problem, not discretisation error. Asserted: every result feasible,
+/// within 0.25 kg of the unperturbed one (the measured spread with room for rounding, and
+/// eight times tighter than the coarse-mesh check).
+#[test]
+#[ignore = "expensive: six refined RTLS solves"]
+fn rtls_perturbed_guesses_agree_after_refinement() {
+    use mecomap::recovery::common::solve_problem;
+    use mecomap::recovery::rtls::{build_rtls, meco_state, rtls_guess};
+    use mecomap::recovery::{RecoveryOptions, Structure};
+    let cfg = Config::default();
+    let inputs = MecoInputs::nominal(&cfg, Strategy::Rtls);
+    let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
+    let o = RecoveryOptions::rtls_from_config(&cfg);
+    let x0 = meco_state(&cfg, &dynm, &inputs).unwrap();
+    let guided = rtls_guess(&cfg, &dynm, &x0, Structure::WithEntryBurn, &o).unwrap();
+    let prob = build_rtls(&cfg, &dynm, &x0, &guided, Structure::WithEntryBurn, &o);
+    let solve = |p: &mecomap::recovery::RecoveryProblem| {
+        let (s, kept) = solve_problem(&cfg, &dynm, Strategy::Rtls, &o, p);
+        println!(
+            "{:?} feasible {} m_f {:.4} kg, violation {:+.3} %, {} it, {:.1} s",
+            s.status,
+            s.feasible,
+            s.landing_mass_kg,
+            100.0 * s.max_path_violation_fraction,
+            s.iterations,
+            s.time_s
+        );
+        for a in &s.attempts {
+            println!(
+                "  {:.4} kg, {} it: {}",
+                a.landing_mass_kg, a.iterations, a.message
+            );
+        }
+        assert!(s.feasible, "{}", s.message);
+        (s, kept.unwrap())
+    };
+    let (s_ref, kept_ref) = solve(&prob);
+    let m_ref = s_ref.landing_mass_kg;
+    doubled_mesh_landing_mass(&cfg, &dynm, &o, &s_ref, &kept_ref);
+    let mut masses: Vec<f64> = Vec::new();
+    for (k, g) in perturbed_guesses(&prob).into_iter().enumerate() {
+        let mut p = prob.clone();
+        p.guess = g;
+        let (s, kept) = solve(&p);
+        let m = s.landing_mass_kg;
+        println!("perturbation {k}: Δ {:+.4} kg", m - m_ref);
+        // a result not met before: is it the mesh (doubling moves it) or another optimum?
+        if (m - m_ref).abs() > 1e-3 && masses.iter().all(|q| (q - m).abs() > 1e-3) {
+            doubled_mesh_landing_mass(&cfg, &dynm, &o, &s, &kept);
+        }
+        masses.push(m);
+    }
+    for (k, m) in masses.iter().enumerate() {
+        assert!(
+            (m - m_ref).abs() < 0.25,
+            "perturbation {k}: {m} vs {m_ref} kg"
+        );
+    }
+}
+
+/// Doubling the segments of the reported (refined) RTLS nominal optimum: every segment of its
+/// mesh split in two, solved from the optimum interpolated onto the doubled mesh; the landing
+/// mass changes by less than 0.5 kg (issue #5). Measured: 96 → 192 segments, 1571.4694 →
+/// 1571.4730 kg (+0.0036 kg, 147 iterations). (From the guidance law, cold, the 24/48-segment
+/// problem reaches its iteration limit: a cold solve on a fine mesh is not how a mesh study is
+/// run, and not how `mecomap` solves.)
+#[test]
+#[ignore = "expensive: refined RTLS solve, then its doubled mesh"]
+fn rtls_segment_doubling_of_the_refined_optimum() {
+    use mecomap::recovery::common::solve_problem;
+    use mecomap::recovery::rtls::{build_rtls, meco_state, rtls_guess};
+    use mecomap::recovery::{RecoveryOptions, Structure};
+    let cfg = Config::default();
+    let inputs = MecoInputs::nominal(&cfg, Strategy::Rtls);
+    let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
+    let o = RecoveryOptions::rtls_from_config(&cfg);
+    let x0 = meco_state(&cfg, &dynm, &inputs).unwrap();
+    let guided = rtls_guess(&cfg, &dynm, &x0, Structure::WithEntryBurn, &o).unwrap();
+    let prob = build_rtls(&cfg, &dynm, &x0, &guided, Structure::WithEntryBurn, &o);
+    let (s, kept) = solve_problem(&cfg, &dynm, Strategy::Rtls, &o, &prob);
+    assert!(s.feasible, "{}", s.message);
+    let m_doubled = doubled_mesh_landing_mass(&cfg, &dynm, &o, &s, &kept.unwrap());
+    assert!(
+        (m_doubled - s.landing_mass_kg).abs() < 0.5,
+        "{m_doubled} vs {} kg",
+        s.landing_mass_kg
+    );
+}
+
+/// Splits every segment of the mesh of `kept` (the problem of the solved `s`) in two, solves
+/// the doubled problem from `s` interpolated onto it (warm, no further refinement) and returns
+/// its landing mass, kg; asserts it feasible.
+fn doubled_mesh_landing_mass(
+    cfg: &Config,
+    dynm: &mecomap::dynamics::RecoveryDynamics,
+    o: &mecomap::recovery::RecoveryOptions,
+    s: &mecomap::recovery::RecoverySolution,
+    kept: &mecomap::recovery::RecoveryProblem,
+) -> f64 {
+    use mecomap::recovery::common::solve_problem;
+    use mecomap::recovery::refine::guess_on_meshes;
+    let meshes: Vec<Vec<f64>> = kept
+        .ocp
+        .phases
+        .iter()
+        .map(|ph| ph.mesh.iter().flat_map(|l| [0.5 * l, 0.5 * l]).collect())
+        .collect();
+    let n0: usize = kept.ocp.phases.iter().map(|p| p.mesh.len()).sum();
+    let mut doubled = kept.clone();
+    doubled.guess = guess_on_meshes(s.solution.as_ref().unwrap(), &meshes);
+    for (ph, m) in doubled.ocp.phases.iter_mut().zip(meshes) {
+        ph.mesh = m;
+    }
+    let mut od = o.clone();
+    od.mesh_refinements = 0;
+    od.sqp.warm_start = true;
+    let (d, _) = solve_problem(cfg, dynm, s.strategy, &od, &doubled);
+    println!(
+        "  {n0} segments, m_f {:.4} kg; doubled: {:?} feasible {} m_f {:.4} kg ({:+.4} kg, {} it, \
+         {:.1} s)",
+        s.landing_mass_kg,
+        d.status,
+        d.feasible,
+        d.landing_mass_kg,
+        d.landing_mass_kg - s.landing_mass_kg,
+        d.iterations,
+        d.time_s
+    );
+    assert!(d.feasible, "{}", d.message);
+    d.landing_mass_kg
 }

@@ -450,18 +450,7 @@ pub(crate) fn assemble(
         }
         let (lo, hi, sc) = rp.path_bounds();
         if !lo.is_empty() && opts.interior_path_points {
-            // load peaks fall between the collocation points (seed 001's limits must hold on
-            // the flown trajectory): also bound the interpolants at the segment quarters
-            ph.path_interior_fractions = vec![0.25, 0.75];
-            ph.path_interior_rows = rp
-                .rows()
-                .iter()
-                .map(|r| match r {
-                    super::phase::PathRow::UnitAttitude => false,
-                    super::phase::PathRow::CosAoa => opts.interior_path_aoa,
-                    _ => true,
-                })
-                .collect();
+            bound_segment_quarters(&mut ph, rp, opts.interior_path_aoa);
         }
         ph.path_lower = lo;
         ph.path_upper = hi;
@@ -1033,6 +1022,39 @@ pub(crate) fn solve_structures(
     }
     out.time_s = start.elapsed().as_secs_f64();
     (out, kept)
+}
+
+/// Bounds the load rows of `rp` (and its angle-of-attack row when `aoa`) also at the quarters
+/// of every segment of `ph`, on the interpolants: load peaks fall between the collocation
+/// points, and seed 001's limits must hold on the flown trajectory.
+fn bound_segment_quarters(ph: &mut crate::ocp::Phase, rp: &RecoveryPhase, aoa: bool) {
+    ph.path_interior_fractions = vec![0.25, 0.75];
+    ph.path_interior_rows = rp
+        .rows()
+        .iter()
+        .map(|r| match r {
+            super::phase::PathRow::UnitAttitude => false,
+            super::phase::PathRow::CosAoa => aoa,
+            _ => true,
+        })
+        .collect();
+}
+
+/// Solves one assembled problem from its own first guess through the whole pipeline of
+/// [`crate::recovery::solve_recovery`] (restarts, assessment, mesh refinement, margin problem)
+/// with `opts` restricted to the problem's structure; the boost-back Δv is not filled. For
+/// checks that hand the solver other first guesses than the guidance law's. Returns the
+/// result and the problem of its solution (its mesh is the refined one).
+pub fn solve_problem(
+    cfg: &Config,
+    dynm: &RecoveryDynamics,
+    strategy: Strategy,
+    opts: &RecoveryOptions,
+    prob: &RecoveryProblem,
+) -> (RecoverySolution, Option<RecoveryProblem>) {
+    let mut o = opts.clone();
+    o.structures = vec![prob.structure];
+    solve_structures(cfg, dynm, strategy, &o, |_| Ok(prob.clone()))
 }
 
 /// The feasibility margin on the infeasible side (SPEC §3): minimise the MECO mass m₀ ≥ m_MECO
