@@ -131,15 +131,14 @@ fn drl_perturbed_guesses_agree() {
     }
 }
 
-/// The same five perturbations for the nominal RTLS case (1700 m/s, 70°, 35 km; its options,
-/// cold start, on the unrefined mesh). Issue #5 asks for agreement within 0.1 kg; the RTLS
-/// problem does not give it: measured, three of the five return the unperturbed optimum
-/// (1582.7476 kg, Δ < 1e-4 kg) and two a neighbouring KKT point 1.30 kg heavier (1584.0459 kg),
-/// both optimal. What is asserted is what holds: every solve optimal, within 0.5 % (8 kg) of
-/// the unperturbed landing mass; the printed spread is the measurement.
-#[test]
-#[ignore = "expensive: six RTLS solves"]
-fn rtls_perturbed_guesses_reach_nearby_optima() {
+/// The nominal RTLS case (1700 m/s, 70°, 35 km) with its options: configuration, dynamics,
+/// options and the with-entry-burn problem from the guidance-law guess.
+fn rtls_nominal_problem() -> (
+    Config,
+    Arc<mecomap::dynamics::RecoveryDynamics>,
+    mecomap::recovery::RecoveryOptions,
+    mecomap::recovery::RecoveryProblem,
+) {
     use mecomap::recovery::rtls::{build_rtls, meco_state, rtls_guess};
     use mecomap::recovery::{RecoveryOptions, Structure};
     let cfg = Config::default();
@@ -149,6 +148,19 @@ fn rtls_perturbed_guesses_reach_nearby_optima() {
     let x0 = meco_state(&cfg, &dynm, &inputs).unwrap();
     let guided = rtls_guess(&cfg, &dynm, &x0, Structure::WithEntryBurn, &o).unwrap();
     let prob = build_rtls(&cfg, &dynm, &x0, &guided, Structure::WithEntryBurn, &o);
+    (cfg, dynm, o, prob)
+}
+
+/// The same five perturbations for the nominal RTLS case (1700 m/s, 70°, 35 km; its options,
+/// cold start, on the unrefined mesh). Issue #5 asks for agreement within 0.1 kg; the RTLS
+/// problem does not give it: measured, three of the five return the unperturbed optimum
+/// (1582.7476 kg, Δ < 1e-4 kg) and two a neighbouring KKT point 1.30 kg heavier (1584.0459 kg),
+/// both optimal. What is asserted is what holds: every solve optimal, within 0.5 % (8 kg) of
+/// the unperturbed landing mass; the printed spread is the measurement.
+#[test]
+#[ignore = "expensive: six RTLS solves"]
+fn rtls_perturbed_guesses_reach_nearby_optima() {
+    let (_, _, o, prob) = rtls_nominal_problem();
     let (m_ref, masses) = perturbed_landing_masses(&prob, &o);
     let spread = masses.iter().map(|m| (m - m_ref).abs()).fold(0.0, f64::max);
     println!("RTLS: largest |Δ| {spread:.4} kg");
@@ -303,15 +315,7 @@ fn drl_margin_is_continuous_across_the_budget_boundary() {
 #[ignore = "expensive: six refined RTLS solves"]
 fn rtls_perturbed_guesses_agree_after_refinement() {
     use mecomap::recovery::common::solve_problem;
-    use mecomap::recovery::rtls::{build_rtls, meco_state, rtls_guess};
-    use mecomap::recovery::{RecoveryOptions, Structure};
-    let cfg = Config::default();
-    let inputs = MecoInputs::nominal(&cfg, Strategy::Rtls);
-    let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
-    let o = RecoveryOptions::rtls_from_config(&cfg);
-    let x0 = meco_state(&cfg, &dynm, &inputs).unwrap();
-    let guided = rtls_guess(&cfg, &dynm, &x0, Structure::WithEntryBurn, &o).unwrap();
-    let prob = build_rtls(&cfg, &dynm, &x0, &guided, Structure::WithEntryBurn, &o);
+    let (cfg, dynm, o, prob) = rtls_nominal_problem();
     let solve = |p: &mecomap::recovery::RecoveryProblem| {
         let (s, kept) = solve_problem(&cfg, &dynm, Strategy::Rtls, &o, p);
         println!(
@@ -359,22 +363,14 @@ fn rtls_perturbed_guesses_agree_after_refinement() {
 /// Doubling the segments of the reported (refined) RTLS nominal optimum: every segment of its
 /// mesh split in two, solved from the optimum interpolated onto the doubled mesh; the landing
 /// mass changes by less than 0.5 kg (issue #5). Measured: 96 → 192 segments, 1571.4694 →
-/// 1571.4730 kg (+0.0036 kg, 147 iterations). (From the guidance law, cold, the 24/48-segment
+/// 1571.4730 kg (+0.0035 kg, 147 iterations). (From the guidance law, cold, the 24/48-segment
 /// problem reaches its iteration limit: a cold solve on a fine mesh is not how a mesh study is
 /// run, and not how `mecomap` solves.)
 #[test]
 #[ignore = "expensive: refined RTLS solve, then its doubled mesh"]
 fn rtls_segment_doubling_of_the_refined_optimum() {
     use mecomap::recovery::common::solve_problem;
-    use mecomap::recovery::rtls::{build_rtls, meco_state, rtls_guess};
-    use mecomap::recovery::{RecoveryOptions, Structure};
-    let cfg = Config::default();
-    let inputs = MecoInputs::nominal(&cfg, Strategy::Rtls);
-    let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
-    let o = RecoveryOptions::rtls_from_config(&cfg);
-    let x0 = meco_state(&cfg, &dynm, &inputs).unwrap();
-    let guided = rtls_guess(&cfg, &dynm, &x0, Structure::WithEntryBurn, &o).unwrap();
-    let prob = build_rtls(&cfg, &dynm, &x0, &guided, Structure::WithEntryBurn, &o);
+    let (cfg, dynm, o, prob) = rtls_nominal_problem();
     let (s, kept) = solve_problem(&cfg, &dynm, Strategy::Rtls, &o, &prob);
     assert!(s.feasible, "{}", s.message);
     let m_doubled = doubled_mesh_landing_mass(&cfg, &dynm, &o, &s, &kept.unwrap());
