@@ -8,7 +8,9 @@
 //! * Doubling the segments of every phase (12/24 → 24/48) changes it by less than 0.5 kg
 //!   (issue #5); for RTLS, doubling the refined mesh of the reported optimum does (0.0035 kg).
 //! * Through the whole pipeline (with mesh refinement) the five RTLS perturbations end 0.159 kg
-//!   apart at most (3 of 5 within 1e-4 kg): two neighbouring optima, each mesh-converged.
+//!   apart at most (3 of 5 within 1e-4 kg): two neighbouring optima, each mesh-converged, in
+//!   a landscape with many local optima within ~0.7 kg along the entry-burn timing (see the
+//!   test).
 //! * The problem is symmetric about the polar axis: shifting the MECO longitude by 40° leaves
 //!   the landing mass unchanged (0.05 kg: solver tolerance) and shifts the landing longitude
 //!   by 40° and keeps the landing latitude (both within 5e-3°, about 550 m: the landing point
@@ -311,6 +313,24 @@ fn drl_margin_is_continuous_across_the_budget_boundary() {
 /// problem, not discretisation error. Asserted: every result feasible,
 /// within 0.25 kg of the unperturbed one (the measured spread with room for rounding, and
 /// eight times tighter than the coarse-mesh check).
+///
+/// Why the spread (measured in session 7, release, on the two refined optima A = 1571.4694 kg
+/// and B = 1571.6287 kg): the entry burn sits at its bounds (1 s, throttle 0.491), so its
+/// timing — the split of ≈ 471 s between the ballistic arc (A 272.2 s, B 278.7 s) and the
+/// aerodynamic coast — is a nearly flat direction of m_f. Along it:
+/// * the barrier's duality gap at `kkt_tolerance` 1e-6 is visible: re-solved warm on their own
+///   meshes to 1e-7, A → 1571.5940 and B → 1571.7021 kg (0.108 kg apart); 1e-8 adds 0.002 kg;
+/// * each optimum re-solved on the other's mesh goes elsewhere: A on B's mesh 1572.1979 kg,
+///   B on A's 1571.6992 kg; with the ballistic-arc duration fixed at 266, 268, …, 284 s the
+///   landing mass is not monotone (A's mesh: 1571.92, 1571.41, 1571.50, 1571.29, … kg);
+/// * 1e-9 from A wanders through restorations to 1572.19 kg (iteration limit).
+///
+/// So the discretised problem has many local optima within ≈ 0.7 kg (0.05 %) along that
+/// direction, below the surrogate's 2.8 kg test error but above the issue's 0.1 kg. Tried and
+/// dropped: continuing every interior-point solve to 1e-7 (RTLS 1571.53 kg; DRL refinement no
+/// longer monotone, 1613.23 → 1612.75 kg in 20.7 s instead of 9 s) and a final warm re-solve to
+/// 1e-8 (RTLS +0.126 kg in 0.9 s, but on DRL the μ₀ = 1e-4 warm start leaves the optimum and
+/// stops at the iteration limit).
 #[test]
 #[ignore = "expensive: six refined RTLS solves"]
 fn rtls_perturbed_guesses_agree_after_refinement() {

@@ -178,6 +178,30 @@ fn report_performance_maps_write_every_slice() {
     assert!(dir.join("drl_propellant_altitude_85km.png").exists());
 }
 
+/// Samples whose re-propagated loads exceed a configured limit by more than the 1 % the
+/// recovery solve accepts (here one axial load 2 % over) are ringed and named in the legend;
+/// loads within it (0.5 % over) are not flagged.
+#[test]
+fn report_performance_maps_ring_samples_over_a_load_limit() {
+    let cfg = quick_cfg();
+    let (s, mut recs) = study(&cfg, Strategy::Rtls, rtls_margin, &[]);
+    let legend = "re-propagated loads over a limit + 1 % between the nodes";
+    let nx = cfg.constraints.max_axial_load_g;
+    let svg_of = |recs: &[SolveRecord], name: &str| {
+        let dir = out_dir(name);
+        performance_maps(&cfg, Strategy::Rtls, &s, recs, &dir).unwrap();
+        std::fs::read_to_string(dir.join("rtls_propellant_map.svg")).unwrap()
+    };
+    for r in recs.iter_mut() {
+        r.max_axial_load_g = 1.005 * nx;
+    }
+    assert!(!svg_of(&recs, "ring-none").contains(legend));
+    let k = recs.iter().position(|r| r.feasible).unwrap();
+    recs[k].max_axial_load_g = 1.02 * nx;
+    assert!((recs[k].load_limit_excess(&cfg.constraints, Strategy::Rtls) - 0.02).abs() < 1e-12);
+    assert!(svg_of(&recs, "ring-one").contains(legend));
+}
+
 #[test]
 fn report_performance_maps_reject_a_non_study_surrogate() {
     let cfg = quick_cfg();

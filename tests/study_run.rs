@@ -160,6 +160,22 @@ fn micro_study_runs_resumes_and_maps() {
     assert_eq!(c, 0, "{o4}\n{e4}");
     assert!(o4.contains("figure files"), "{o4}");
     assert!(drl.join("maps").join("drl_phase_structure.png").exists());
+    // a curated copy without the journal (as results/paper): the records come from
+    // solutions.csv, so the phase-structure map (drawn from the records) is still drawn
+    let curated = dir.join("curated");
+    std::fs::create_dir_all(&curated).unwrap();
+    for f in ["config.toml", "samples.csv", "solutions.csv", "study.json"] {
+        std::fs::copy(drl.join(f), curated.join(f)).unwrap();
+    }
+    let (c, o5, e5) = mecomap(&["map", curated.to_str().unwrap()]);
+    assert_eq!(c, 0, "{o5}\n{e5}");
+    assert!(
+        curated
+            .join("maps")
+            .join("drl_phase_structure.png")
+            .exists(),
+        "{o5}\n{e5}"
+    );
     // the run folder's findings beside seed 001 (written by `run` and by `map`)
     if drl.join("surrogate.json").exists() {
         let md = std::fs::read_to_string(out.join("summary.md")).expect("summary.md");

@@ -127,6 +127,9 @@ pub enum Marker {
     Triangle,
     /// Filled square with a dark outline.
     Square,
+    /// Open ring (twice the marker radius, white halo) drawn around a point, e.g. to flag
+    /// samples already drawn with another marker.
+    Ring,
 }
 
 /// A set of points drawn over a map, listed in the legend under `name`.

@@ -153,6 +153,25 @@ fn heatmap_renders_to_png_and_svg() {
         .any(|t| ["20", "40", "60", "80"].contains(&t.as_str())));
 }
 
+/// A ring flags points already drawn with another marker: its colour appears in the image
+/// (it is not a colour of the colour map or of the other markers) and its name in the legend.
+#[test]
+fn ring_marker_flags_points_in_image_and_legend() {
+    let ring = Rgb(0, 200, 255);
+    let fig = bump_figure("flagged samples").with_overlay(Scatter::new(
+        "flagged",
+        vec![(0.5, 0.0), (2.5, -0.7)],
+        Marker::Ring,
+        ring,
+    ));
+    let files = render(&fig, out_dir("ring").join("ring")).unwrap();
+    let colours = check_png(&files.png, (1000, 750));
+    assert!(colours.contains(&[0, 200, 255]), "ring colour missing");
+    let plain = render(&bump_figure("plain"), out_dir("ring").join("plain")).unwrap();
+    assert!(!check_png(&plain.png, (1000, 750)).contains(&[0, 200, 255]));
+    assert_has(&check_svg(&files.svg, (1000, 750)), "flagged");
+}
+
 #[test]
 fn region_map_renders_categories_and_legend() {
     let grid = CategoryGrid::from_fn(

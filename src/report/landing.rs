@@ -164,7 +164,7 @@ pub fn drl_landing_map(cfg: &Config, records: &[SolveRecord], out_dir: &Path) ->
             grid,
         )
         .with_contours(Contours::count(8));
-        for o in sample_overlays(&by_slice[k]) {
+        for o in sample_overlays(cfg, Strategy::Drl, &by_slice[k]) {
             p = p.with_overlay(o);
         }
         panels.push(p);
@@ -207,7 +207,7 @@ pub fn drl_landing_map(cfg: &Config, records: &[SolveRecord], out_dir: &Path) ->
         )
         .with_contours(Contours::count(6));
         if (slices[k] - alt).abs() < 1e-9 {
-            for o in sample_overlays(&by_slice[k]) {
+            for o in sample_overlays(cfg, Strategy::Drl, &by_slice[k]) {
                 p = p.with_overlay(o);
             }
         }

@@ -16,6 +16,7 @@ use super::{
     strategy_title, third_axis, Figures, ReportError, Result, SurrogateErrors,
 };
 use crate::config::{Config, Strategy};
+use crate::recovery::refine::ACCEPT_VIOLATION_FRACTION;
 use crate::study::fit::predict_study;
 use crate::study::SolveRecord;
 use crate::surrogate::Surrogate;
@@ -30,8 +31,16 @@ pub(crate) fn fpa_axis() -> Axis {
     Axis::new("MECO flight-path angle", "deg")
 }
 
-/// The sample overlays of one slice: design samples by kind, test points, failed solves.
-pub(crate) fn sample_overlays(records: &[&SolveRecord]) -> Vec<Scatter> {
+/// The sample overlays of one slice: design samples by kind, test points, failed solves, and
+/// a ring around every solved sample whose re-propagated loads exceed a configured limit by
+/// more than the 1 % the recovery solve accepts between the nodes
+/// ([`ACCEPT_VIOLATION_FRACTION`], [`SolveRecord::load_limit_excess`]; the records' `reason`
+/// states every excess above `constraints.path_tol_fraction`, 0.1 %).
+pub(crate) fn sample_overlays(
+    cfg: &Config,
+    strategy: Strategy,
+    records: &[&SolveRecord],
+) -> Vec<Scatter> {
     let pick = |f: &dyn Fn(&SolveRecord) -> bool| -> Vec<(f64, f64)> {
         records
             .iter()
@@ -66,7 +75,19 @@ pub(crate) fn sample_overlays(records: &[&SolveRecord]) -> Vec<Scatter> {
             Rgb(213, 94, 0),
         ),
     ];
+    let tol = ACCEPT_VIOLATION_FRACTION;
+    let over = format!(
+        "re-propagated loads over a limit + {} % between the nodes",
+        100.0 * tol
+    );
+    let flagged = (
+        over.as_str(),
+        pick(&|r| ok(r) && r.load_limit_excess(&cfg.constraints, strategy) > tol),
+        Marker::Ring,
+        Rgb::BLACK,
+    );
     sets.into_iter()
+        .chain([flagged])
         .filter(|s| !s.1.is_empty())
         .map(|(name, pts, marker, colour)| Scatter::new(name, pts, marker, colour))
         .collect()
@@ -185,7 +206,7 @@ pub fn performance_maps(
         )
         .with_contours(Contours::count(8))
         .with_void_label(void);
-        for o in sample_overlays(&by_slice[k]) {
+        for o in sample_overlays(cfg, strategy, &by_slice[k]) {
             fig = fig.with_overlay(o);
         }
         let mut single = fig.clone();

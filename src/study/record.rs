@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::Strategy;
+use crate::config::{ConstraintsConfig, Strategy};
 
 /// Names of the phases, in order, per strategy (SPEC §3).
 pub fn phase_names(strategy: Strategy) -> &'static [&'static str] {
@@ -174,6 +174,129 @@ impl SolveRecord {
         self.status == "optimal" && self.margin_kg.is_finite()
     }
 
+    /// The records of a `solutions.csv` written by [`SolveRecord::csv_header`] /
+    /// [`SolveRecord::csv_row`] (a curated study folder keeps it but not the journal). Empty
+    /// numeric cells read as NaN; the trajectories and warm starts are not in the table and
+    /// stay empty. A missing column, a row of the wrong width or an unreadable number is an
+    /// error naming the file, the row and the column.
+    pub fn read_csv(path: &std::path::Path, strategy: Strategy) -> Result<Vec<Self>, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+        let header: Vec<String> = crate::table::split_csv(lines.next().unwrap_or(""))
+            .into_iter()
+            .map(|c| c.trim().to_string())
+            .collect();
+        let want: Vec<String> = crate::table::split_csv(&Self::csv_header(strategy));
+        debug_assert_eq!(want.len(), 13 + phase_names(strategy).len() + 19);
+        let mut at = Vec::with_capacity(want.len());
+        for w in &want {
+            let k = header.iter().position(|h| h == w).ok_or_else(|| {
+                format!(
+                    "{}: no column `{w}` (not a {strategy} solutions table)",
+                    path.display()
+                )
+            })?;
+            at.push(k);
+        }
+        let mut out = Vec::new();
+        for (i, line) in lines.enumerate() {
+            let row = crate::table::split_csv(line);
+            let where_ = |c: &str| format!("{}, row {}, column `{c}`", path.display(), i + 2);
+            if row.len() != header.len() {
+                return Err(format!(
+                    "{}, row {}: {} cells, the header has {}",
+                    path.display(),
+                    i + 2,
+                    row.len(),
+                    header.len()
+                ));
+            }
+            let cell = |j: usize| row[at[j]].trim();
+            let num = |j: usize| -> Result<f64, String> {
+                let c = cell(j);
+                if c.is_empty() {
+                    Ok(f64::NAN)
+                } else {
+                    c.parse()
+                        .map_err(|_| format!("{}: `{c}` is not a number", where_(&want[j])))
+                }
+            };
+            let n_ph = phase_names(strategy).len();
+            let mut r = SolveRecord {
+                id: num(0)? as usize,
+                kind: cell(1).to_string(),
+                velocity_m_s: num(2)?,
+                fpa_deg: num(3)?,
+                third: num(4)?,
+                status: cell(5).to_string(),
+                reason: cell(6).to_string(),
+                feasible: cell(7) == "true",
+                margin_kg: num(8)?,
+                landing_mass_kg: num(9)?,
+                propellant_kg: num(10)?,
+                min_meco_mass_kg: num(11)?,
+                structure: cell(12).to_string(),
+                phase_durations_s: (0..n_ph).map(|k| num(13 + k)).collect::<Result<_, _>>()?,
+                ..Default::default()
+            };
+            // the numeric columns after the phase durations, in the order of csv_row
+            let b = 13 + n_ph;
+            let it = num(b + 12)?;
+            r.iterations = if it.is_finite() { it as u32 } else { 0 };
+            let fields: [&mut f64; 18] = [
+                &mut r.max_dynamic_pressure_pa,
+                &mut r.max_dynamic_pressure_altitude_km,
+                &mut r.max_heat_flux_w_m2,
+                &mut r.max_heat_flux_altitude_km,
+                &mut r.max_axial_load_g,
+                &mut r.max_axial_load_altitude_km,
+                &mut r.max_aoa_deg,
+                &mut r.heat_load_j_m2,
+                &mut r.landing_latitude_deg,
+                &mut r.landing_longitude_deg,
+                &mut r.landing_distance_from_launch_km,
+                &mut r.boostback_dv_m_s,
+                &mut r.solve_time_s,
+                &mut r.max_position_defect_m,
+                &mut r.max_velocity_defect_m_s,
+                &mut r.max_mass_defect_kg,
+                &mut r.constraint_violation,
+                &mut r.kkt_residual,
+            ];
+            for (k, f) in fields.into_iter().enumerate() {
+                // column b + 12 is the iteration count
+                *f = num(b + k + usize::from(k >= 12))?;
+            }
+            out.push(r);
+        }
+        Ok(out)
+    }
+
+    /// The largest excess of this record's peak loads (those of the re-propagated trajectory,
+    /// [`crate::verify`]) over the configured limits `c`: the largest `peak/limit − 1` of the
+    /// dynamic pressure, heat flux, axial load and angle of attack (the α limit of
+    /// `strategy`). ≤ 0: every limit met between the nodes too; NaN: no peak recorded. The
+    /// solver's own check (the record's `reason`) is against the limits it imposed, which for
+    /// RTLS hold α 0.1° inside the configured limit, so it is the stricter of the two.
+    pub fn load_limit_excess(&self, c: &ConstraintsConfig, strategy: Strategy) -> f64 {
+        let aoa = match strategy {
+            Strategy::Rtls => c.max_aoa_rtls_deg,
+            Strategy::Drl => c.max_aoa_drl_deg,
+        };
+        [
+            self.max_dynamic_pressure_pa / c.max_dynamic_pressure_pa,
+            self.max_heat_flux_w_m2 / c.max_heat_flux_w_m2,
+            self.max_axial_load_g / c.max_axial_load_g,
+            self.max_aoa_deg / aoa,
+        ]
+        .into_iter()
+        .filter(|r| r.is_finite())
+        .fold(
+            f64::NAN,
+            |a, r| if a.is_nan() { r - 1.0 } else { a.max(r - 1.0) },
+        )
+    }
+
     /// Whether this is a strictly better outcome than `other` (the batch's polishing keeps a
     /// re-solve only then): feasible beats infeasible, then a computed margin beats none, then
     /// a margin larger by more than [`BETTER_TOLERANCE_KG`].
@@ -309,6 +432,79 @@ impl SolveRecord {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn solutions_csv_reads_back() {
+        let dir = std::env::temp_dir().join(format!("mecomap-record-csv-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("solutions.csv");
+        for s in [Strategy::Rtls, Strategy::Drl] {
+            let mut a = SolveRecord::failed(3, "optimal", "re-propagated: a limit, \"quoted\"");
+            a.kind = "lhs".into();
+            a.velocity_m_s = 1700.0;
+            a.fpa_deg = 70.0;
+            a.third = 35.0;
+            a.feasible = true;
+            a.margin_kg = 621.5;
+            a.landing_mass_kg = 1571.5;
+            a.structure = "with_entry_burn".into();
+            a.phase_durations_s = vec![14.3; phase_names(s).len()];
+            a.max_axial_load_g = 7.5;
+            a.iterations = 605;
+            a.kkt_residual = 1e-7;
+            let b = SolveRecord::failed(4, "numerical_failure", "no solution");
+            let text = format!(
+                "{}\n{}\n{}\n",
+                SolveRecord::csv_header(s),
+                a.csv_row(s),
+                b.csv_row(s)
+            );
+            std::fs::write(&p, text).unwrap();
+            let back = SolveRecord::read_csv(&p, s).unwrap();
+            assert_eq!(back.len(), 2);
+            assert_eq!(back[0].csv_row(s), a.csv_row(s), "{s}");
+            assert_eq!(back[1].csv_row(s), b.csv_row(s), "{s}");
+            assert!(back[0].feasible && !back[1].feasible);
+        }
+        std::fs::write(&p, "id,kind\n1,lhs\n").unwrap();
+        let e = SolveRecord::read_csv(&p, Strategy::Rtls).unwrap_err();
+        assert!(
+            e.contains("solutions.csv") && e.contains("velocity_m_s"),
+            "{e}"
+        );
+        let mut t = SolveRecord::csv_header(Strategy::Rtls);
+        t.push('\n');
+        let row = SolveRecord::failed(1, "optimal", "").csv_row(Strategy::Rtls);
+        let mut cells: Vec<String> = row.split(',').map(str::to_string).collect();
+        cells[2] = "fast".into();
+        t.push_str(&cells.join(","));
+        std::fs::write(&p, t).unwrap();
+        let e = SolveRecord::read_csv(&p, Strategy::Rtls).unwrap_err();
+        assert!(
+            e.contains("row 2") && e.contains("velocity_m_s") && e.contains("fast"),
+            "{e}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn load_limit_excess_is_the_largest_peak_over_limit() {
+        let c = ConstraintsConfig::default();
+        let mut r = SolveRecord::failed(0, "optimal", "");
+        assert!(
+            r.load_limit_excess(&c, Strategy::Rtls).is_nan(),
+            "no peak recorded"
+        );
+        r.max_dynamic_pressure_pa = 0.5 * c.max_dynamic_pressure_pa;
+        r.max_heat_flux_w_m2 = 1.003 * c.max_heat_flux_w_m2;
+        r.max_axial_load_g = 0.9 * c.max_axial_load_g;
+        assert!((r.load_limit_excess(&c, Strategy::Rtls) - 0.003).abs() < 1e-12);
+        // α against the strategy's own limit
+        r.max_aoa_deg = 1.04 * c.max_aoa_drl_deg;
+        assert!((r.load_limit_excess(&c, Strategy::Drl) - 0.04).abs() < 1e-12);
+        let rtls = r.max_aoa_deg / c.max_aoa_rtls_deg - 1.0;
+        assert!((r.load_limit_excess(&c, Strategy::Rtls) - rtls.max(0.003)).abs() < 1e-12);
+    }
 
     #[test]
     fn header_and_row_have_the_same_width() {

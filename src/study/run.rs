@@ -108,8 +108,14 @@ pub fn run_strategy(
     })
 }
 
-/// The final records of a study folder (from its journal).
+/// The final records of a study folder: from its journal, or from its `solutions.csv` when
+/// the folder has no journal (a curated copy such as `results/paper/rtls`).
 pub fn load_records(dir: &Path, strategy: Strategy) -> crate::batch::Result<Vec<SolveRecord>> {
+    // a curated folder keeps solutions.csv without the journal
+    let csv = dir.join(crate::batch::SOLUTIONS_FILE);
+    if !dir.join(crate::batch::JOURNAL_FILE).exists() && csv.exists() {
+        return SolveRecord::read_csv(&csv, strategy).map_err(crate::batch::BatchError::Invalid);
+    }
     Ok(match strategy {
         Strategy::Rtls => final_records::<Tagged<RtlsTag>>(dir)?
             .into_iter()

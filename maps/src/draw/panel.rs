@@ -576,6 +576,18 @@ pub(crate) fn draw_marker<DB: DrawingBackend>(
                 outline,
             )
         }
+        Marker::Ring => {
+            let rr = 2.0 * r;
+            let w = (1.5 * c.theme.scale).max(1.5);
+            let pts: Vec<(f64, f64)> = (0..=40)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / 40.0;
+                    (x + rr * a.cos(), y + rr * a.sin())
+                })
+                .collect();
+            c.polyline(&pts, Rgb::WHITE, 1.0, w + 2.0)?;
+            c.polyline(&pts, colour, 1.0, w)
+        }
         Marker::Triangle => {
             let h = 1.2 * r;
             c.polygon(
