@@ -239,6 +239,36 @@ fn study_commands_reject_bad_folders_and_flags() {
     std::fs::remove_dir_all(&empty).ok();
 }
 
+/// A curated study folder (no journal; the records come from `solutions.csv`) whose table is
+/// corrupt: `map` and `fit` fail with one line naming the file, row and column; the folder's
+/// files are left as they were.
+#[test]
+fn corrupt_solutions_table_is_a_one_line_error() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("results/paper/rtls");
+    let dir = std::env::temp_dir().join(format!("mecomap-bad-solutions-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for f in ["config.toml", "samples.csv", "study.json", "surrogate.json"] {
+        std::fs::copy(root.join(f), dir.join(f)).unwrap();
+    }
+    let text = std::fs::read_to_string(root.join("solutions.csv")).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut cells: Vec<String> = lines[3].split(',').map(str::to_string).collect();
+    cells[2] = "fast".into();
+    lines[3] = cells.join(",");
+    std::fs::write(dir.join("solutions.csv"), lines.join("\n")).unwrap();
+    let d = dir.to_str().unwrap();
+    for args in [vec!["map", d], vec!["fit", d]] {
+        let (code, out, err) = mecomap(&args);
+        assert_ne!(code, 0, "{args:?}: {out}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        for needle in ["solutions.csv", "row 4", "velocity_m_s", "fast"] {
+            assert!(err.contains(needle), "{args:?}: {err}");
+        }
+    }
+    assert!(!dir.join("maps").exists() && dir.join("surrogate.json").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn shipped_configs_load() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));

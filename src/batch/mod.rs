@@ -293,6 +293,9 @@ pub enum BatchError {
     /// Bad options or samples.
     #[error("batch: {0}")]
     Invalid(String),
+    /// A saved table of records (`solutions.csv`) cannot be read back.
+    #[error("{0}")]
+    Records(String),
     /// Folders given to merge do not belong together.
     #[error("merge: {0}")]
     Merge(String),

@@ -114,7 +114,7 @@ pub fn load_records(dir: &Path, strategy: Strategy) -> crate::batch::Result<Vec<
     // a curated folder keeps solutions.csv without the journal
     let csv = dir.join(crate::batch::SOLUTIONS_FILE);
     if !dir.join(crate::batch::JOURNAL_FILE).exists() && csv.exists() {
-        return SolveRecord::read_csv(&csv, strategy).map_err(crate::batch::BatchError::Invalid);
+        return SolveRecord::read_csv(&csv, strategy).map_err(crate::batch::BatchError::Records);
     }
     Ok(match strategy {
         Strategy::Rtls => final_records::<Tagged<RtlsTag>>(dir)?
