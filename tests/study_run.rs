@@ -135,6 +135,31 @@ fn micro_study_runs_resumes_and_maps() {
     );
     let parquet = mecomap::table::Table::read(&drl.join("solutions.parquet")).unwrap();
     assert_eq!(parquet.n_rows(), 6);
+    // the maps' flag (peak loads of the record over the configured limits) is the solver's
+    // re-propagated violation stated in `reason` (DRL imposes the configured limits as they are)
+    let c = mecomap::config::Config::default().constraints;
+    let recs = mecomap::study::run::load_records(&drl, mecomap::config::Strategy::Drl).unwrap();
+    for r in recs.iter().filter(|r| r.status == "optimal") {
+        let excess = 100.0 * r.load_limit_excess(&c, mecomap::config::Strategy::Drl);
+        let stated = r
+            .reason
+            .split("exceeded by ")
+            .nth(1)
+            .and_then(|t| t.split(" %").next())
+            .and_then(|t| t.parse::<f64>().ok());
+        match stated {
+            Some(x) => assert!(
+                (x - excess).abs() <= 0.0051,
+                "{x} vs {excess}: {}",
+                r.reason
+            ),
+            None => assert!(
+                excess <= 100.0 * c.path_tol_fraction + 1e-9,
+                "{excess}: {}",
+                r.reason
+            ),
+        }
+    }
 
     // resume: nothing is solved again
     let (c, o2, e2) = mecomap(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
