@@ -1,5 +1,6 @@
 //! `mecomap solve`: the SPEC §6 JSON keys of a DRL solve and an RTLS solve with its time
-//! history (expensive: `--ignored`), and a bad `--trajectory` name refused.
+//! history (expensive: `--ignored`), a bad `--trajectory` name refused, and the multistart
+//! retries of a failed solve (cheap forced failures; a real DRL corner, `--ignored`).
 
 use std::process::Command;
 
@@ -96,4 +97,75 @@ fn rtls_solve_json_and_trajectory() {
     }
     assert!(t.n_rows() > 100);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A solve that ends neither feasible nor with a computed margin is retried from the
+/// multistart first guesses (SPEC §3: a point is called infeasible only after multistart),
+/// each attempt announced on stderr and counted in the JSON; a failed solve is an outcome
+/// (exit 0), not an error. Made to fail cheaply: 3 NLP iterations on 4-segment phases.
+#[test]
+fn failed_solve_is_retried_from_multistart_guesses() {
+    let dir = std::env::temp_dir().join(format!("mecomap-multistart-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (n, expect) in [(2u32, 2u64), (0, 0)] {
+        let cfg = dir.join(format!("tiny{n}.toml"));
+        std::fs::write(
+            &cfg,
+            format!(
+                "[solver]\nsegments_per_phase = 4\naero_coast_segments = 4\nmax_iterations = 3\n\
+                 mesh_refinements = 0\nmultistarts = {n}\n"
+            ),
+        )
+        .unwrap();
+        let (code, out, err) = mecomap(&[
+            "solve",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--strategy",
+            "drl",
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(v["feasible"], false, "{out}");
+        assert_eq!(v["multistart_attempts"].as_u64(), Some(expect), "{out}");
+        for k in 1..=n {
+            assert!(
+                err.contains(&format!("multistart attempt {k} of {n}")),
+                "{err}"
+            );
+        }
+        if n == 0 {
+            assert!(!err.contains("multistart attempt"), "{err}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The DRL corner 2150 m/s, 65°, 85 km: from the guidance-law guess both structures fail (the
+/// with-entry-burn solve reaches its iteration limit, the margin problem does not converge), so
+/// before multistart `mecomap solve` called it infeasible; the first multistart guess (entry
+/// burn from 66 km, landing thrust fraction 0.80) lands it feasible (measured: 1457.44 kg,
+/// 106 s in release).
+#[test]
+#[ignore = "expensive: three DRL solves and their margin problems, ~2 min in release"]
+fn drl_corner_is_feasible_after_multistart() {
+    let (code, out, err) = mecomap(&[
+        "solve",
+        "--strategy",
+        "drl",
+        "--velocity",
+        "2150",
+        "--fpa",
+        "65",
+        "--altitude",
+        "85",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["feasible"], true, "{out}\n{err}");
+    assert!(v["multistart_attempts"].as_u64().unwrap() >= 1, "{out}");
+    let m = v["landing_mass_kg"].as_f64().unwrap();
+    assert!(m > 1400.0 && m < 1500.0, "{m}");
 }

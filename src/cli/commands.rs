@@ -454,6 +454,68 @@ fn merge_cmd(dirs: &[std::path::PathBuf], out: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The recovery solve of `mecomap solve`: from the guidance-law guess, then — when that ends
+/// neither feasible nor with a computed margin (SPEC §3: a point is called infeasible only
+/// after multistart) — from up to `solver.multistarts` other first guesses, the guidance-law
+/// parameters of the study's seeded Latin hypercube ([`crate::study::solve::multistart_guidance`];
+/// `mecomap solve` has no solved neighbours to warm-start from). Stops at the first feasible
+/// or margin-computed result; keeps the best of all
+/// ([`crate::recovery::common::better_result`]), with every attempt listed and the iterations
+/// and times added up. Returns it with the number of multistart attempts run.
+fn solve_with_multistart(
+    cfg: &Config,
+    inputs: &MecoInputs,
+) -> Result<(crate::recovery::RecoverySolution, usize)> {
+    use crate::recovery::{common::better_result, RecoveryOptions};
+    let mut best = crate::recovery::solve_recovery(cfg, inputs)?;
+    let settled =
+        |s: &crate::recovery::RecoverySolution| s.feasible || s.min_meco_mass_kg.is_finite();
+    let n = cfg.solver.multistarts as usize;
+    if settled(&best) || n == 0 {
+        return Ok((best, 0));
+    }
+    let dynm = std::sync::Arc::new(crate::aero::dynamics_for(cfg)?);
+    let (mut iterations, mut time_s) = (best.iterations, best.time_s);
+    let mut attempts = std::mem::take(&mut best.attempts);
+    let mut run = 0;
+    for k in 1..=n {
+        let [h, kappa] = crate::study::solve::multistart_guidance(cfg.study.seed, k);
+        eprintln!(
+            "{} ({}): multistart attempt {k} of {n} (guidance law: entry burn from {:.0} km, \
+             landing thrust fraction {kappa:.2})",
+            best.status.as_str(),
+            if best.feasible {
+                "feasible"
+            } else {
+                "no margin"
+            },
+            h / 1000.0
+        );
+        let mut opts = RecoveryOptions::for_strategy(cfg, inputs.strategy);
+        opts.guidance.entry_burn_start_altitude_m = h;
+        opts.guidance.landing_thrust_fraction = kappa;
+        let mut s = crate::recovery::solve_recovery_with(cfg, inputs, &dynm, &opts)?;
+        run = k;
+        iterations += s.iterations;
+        time_s += s.time_s;
+        for a in &mut s.attempts {
+            a.message = format!("multistart attempt {k}: {}", a.message);
+        }
+        attempts.append(&mut s.attempts);
+        let done = settled(&s);
+        if better_result(&s, &best) {
+            best = s;
+        }
+        if done {
+            break;
+        }
+    }
+    best.attempts = attempts;
+    best.iterations = iterations;
+    best.time_s = time_s;
+    Ok((best, run))
+}
+
 fn solve_cmd(a: &MecoArgs, json: bool, trajectory: Option<&Path>) -> Result<()> {
     let (cfg, inputs) = meco_from_args(a)?;
     if let Some(p) = trajectory {
@@ -465,7 +527,7 @@ fn solve_cmd(a: &MecoArgs, json: bool, trajectory: Option<&Path>) -> Result<()> 
             );
         }
     }
-    let sol = crate::recovery::solve_recovery(&cfg, &inputs)?;
+    let (sol, multistarts) = solve_with_multistart(&cfg, &inputs)?;
     // re-propagation of the kept solution: defects, and the loads between the nodes
     let ver = sol
         .solution
@@ -524,6 +586,7 @@ fn solve_cmd(a: &MecoArgs, json: bool, trajectory: Option<&Path>) -> Result<()> 
             "structure": sol.structure.map(|s| s.as_str()),
             "iterations": sol.iterations,
             "solve_time_s": sol.time_s,
+            "multistart_attempts": multistarts,
             "phases": phases,
             "max_dynamic_pressure_pa": num(sol.peak_loads.dynamic_pressure_pa),
             "max_heat_flux_w_m2": num(sol.peak_loads.heat_flux_w_m2),
