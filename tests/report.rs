@@ -179,8 +179,8 @@ fn report_performance_maps_write_every_slice() {
 }
 
 /// Samples whose re-propagated loads exceed a configured limit by more than the 1 % the
-/// recovery solve accepts (here one axial load 2 % over) are ringed and named in the legend;
-/// loads within it (0.5 % over) are not flagged.
+/// recovery solve accepts (here one axial load 2 % over) are ringed and named in the legend
+/// and counted in the findings; loads within it (0.5 % over) are not flagged.
 #[test]
 fn report_performance_maps_ring_samples_over_a_load_limit() {
     let cfg = quick_cfg();
@@ -196,10 +196,18 @@ fn report_performance_maps_ring_samples_over_a_load_limit() {
         r.max_axial_load_g = 1.005 * nx;
     }
     assert!(!svg_of(&recs, "ring-none").contains(legend));
+    let over = |recs: &[SolveRecord]| {
+        mecomap::report::strategy_findings(&cfg, Strategy::Rtls, &s, recs, 5)
+            .unwrap()
+            .samples_over_load_limit
+    };
+    assert_eq!(over(&recs), 0);
     let k = recs.iter().position(|r| r.feasible).unwrap();
     recs[k].max_axial_load_g = 1.02 * nx;
     assert!((recs[k].load_limit_excess(&cfg.constraints, Strategy::Rtls) - 0.02).abs() < 1e-12);
     assert!(svg_of(&recs, "ring-one").contains(legend));
+    // counted in the findings (summary.md, findings.json)
+    assert_eq!(over(&recs), 1);
 }
 
 #[test]

@@ -77,6 +77,9 @@ pub struct StrategyFindings {
     pub feasible_samples: usize,
     /// Feasible samples whose optimum has no entry burn.
     pub feasible_without_entry_burn: usize,
+    /// Solved samples whose re-propagated loads exceed a configured limit by more than 1 %
+    /// between the nodes ([`SolveRecord::load_limit_excess`]; ringed on the maps).
+    pub samples_over_load_limit: usize,
     /// Samples proven infeasible (the margin problem converged to a negative margin).
     pub infeasible_samples: usize,
     /// Samples without a computed margin (failed solves).
@@ -278,6 +281,14 @@ pub fn strategy_findings(
         .iter()
         .filter(|r| r.feasible && r.structure == "without_entry_burn")
         .count();
+    let samples_over_load_limit = records
+        .iter()
+        .filter(|r| {
+            r.has_margin()
+                && r.load_limit_excess(&cfg.constraints, strategy)
+                    > crate::recovery::refine::ACCEPT_VIOLATION_FRACTION
+        })
+        .count();
     Ok(StrategyFindings {
         strategy: strategy.name().to_string(),
         grid_points_per_axis: n,
@@ -289,6 +300,7 @@ pub fn strategy_findings(
         samples: records.len(),
         feasible_samples,
         feasible_without_entry_burn,
+        samples_over_load_limit,
         infeasible_samples: records
             .iter()
             .filter(|r| r.has_margin() && !r.feasible)
@@ -657,6 +669,12 @@ pub fn findings_markdown(
         );
         let _ = writeln!(
             m,
+            "- {} solved samples exceed a load limit by more than 1 % between the collocation \
+             points on the re-propagated trajectory (ringed on the maps)",
+            f.samples_over_load_limit
+        );
+        let _ = writeln!(
+            m,
             "- feasible on {:.1} % of a {}³ grid over the sampled domain; predicted propellant \
              {:.0}–{:.0} kg (5–95 %)",
             100.0 * f.feasible_fraction,
@@ -719,6 +737,7 @@ mod tests {
             samples: 10,
             feasible_samples: 10,
             feasible_without_entry_burn: 0,
+            samples_over_load_limit: 0,
             infeasible_samples: 0,
             failed_samples: 0,
             third_range_km: 15.0,
