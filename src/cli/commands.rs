@@ -494,8 +494,15 @@ fn solve_with_multistart(
         let mut opts = RecoveryOptions::for_strategy(cfg, inputs.strategy);
         opts.guidance.entry_burn_start_altitude_m = h;
         opts.guidance.landing_thrust_fraction = kappa;
-        let mut s = crate::recovery::solve_recovery_with(cfg, inputs, &dynm, &opts)?;
         run = k;
+        // a retry that cannot start is reported; the results so far are kept
+        let mut s = match crate::recovery::solve_recovery_with(cfg, inputs, &dynm, &opts) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("multistart attempt {k}: {e}");
+                continue;
+            }
+        };
         iterations += s.iterations;
         time_s += s.time_s;
         for a in &mut s.attempts {
