@@ -457,7 +457,7 @@ fn merge_cmd(dirs: &[std::path::PathBuf], out: &Path) -> Result<()> {
 /// The recovery solve of `mecomap solve`: from the guidance-law guess, then — when that ends
 /// neither feasible nor with a computed margin (SPEC §3: a point is called infeasible only
 /// after multistart) — from up to `solver.multistarts` other first guesses, the guidance-law
-/// parameters of the study's seeded Latin hypercube ([`crate::study::solve::multistart_guidance`];
+/// parameters of the study's seeded Latin hypercube ([`crate::study::solve::multistart_options`];
 /// `mecomap solve` has no solved neighbours to warm-start from). Stops at the first feasible
 /// or margin-computed result; keeps the best of all
 /// ([`crate::recovery::common::better_result`]), with every attempt listed and the iterations
@@ -466,7 +466,7 @@ fn solve_with_multistart(
     cfg: &Config,
     inputs: &MecoInputs,
 ) -> Result<(crate::recovery::RecoverySolution, usize)> {
-    use crate::recovery::{common::better_result, RecoveryOptions};
+    use crate::recovery::common::better_result;
     let mut best = crate::recovery::solve_recovery(cfg, inputs)?;
     let settled =
         |s: &crate::recovery::RecoverySolution| s.feasible || s.min_meco_mass_kg.is_finite();
@@ -479,21 +479,14 @@ fn solve_with_multistart(
     let mut attempts = std::mem::take(&mut best.attempts);
     let mut run = 0;
     for k in 1..=n {
-        let [h, kappa] = crate::study::solve::multistart_guidance(cfg.study.seed, k);
+        let opts = crate::study::solve::multistart_options(cfg, inputs.strategy, k);
         eprintln!(
-            "{} ({}): multistart attempt {k} of {n} (guidance law: entry burn from {:.0} km, \
-             landing thrust fraction {kappa:.2})",
+            "{} (no margin): multistart attempt {k} of {n} (guidance law: entry burn from \
+             {:.0} km, landing thrust fraction {:.2})",
             best.status.as_str(),
-            if best.feasible {
-                "feasible"
-            } else {
-                "no margin"
-            },
-            h / 1000.0
+            opts.guidance.entry_burn_start_altitude_m / 1000.0,
+            opts.guidance.landing_thrust_fraction
         );
-        let mut opts = RecoveryOptions::for_strategy(cfg, inputs.strategy);
-        opts.guidance.entry_burn_start_altitude_m = h;
-        opts.guidance.landing_thrust_fraction = kappa;
         run = k;
         // a retry that cannot start is reported; the results so far are kept
         let mut s = match crate::recovery::solve_recovery_with(cfg, inputs, &dynm, &opts) {

@@ -35,7 +35,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use crate::batch::SampleSolver;
-use crate::config::Config;
+use crate::config::{Config, Strategy};
 use crate::dynamics::RecoveryDynamics;
 use crate::meco::MecoInputs;
 use crate::recovery::{RecoveryOptions, RecoverySolution};
@@ -72,6 +72,19 @@ pub fn multistart_guidance(seed: u64, attempt: usize) -> [f64; 2] {
     out
 }
 
+/// The recovery options of multistart attempt `attempt` of `strategy`
+/// ([`RecoveryOptions::for_strategy`]; attempt 0: the guidance-law defaults, otherwise the
+/// guidance parameters of [`multistart_guidance`] with the study seed).
+pub fn multistart_options(cfg: &Config, strategy: Strategy, attempt: usize) -> RecoveryOptions {
+    let mut opts = RecoveryOptions::for_strategy(cfg, strategy);
+    if attempt > 0 {
+        let [h, kappa] = multistart_guidance(cfg.study.seed, attempt);
+        opts.guidance.entry_burn_start_altitude_m = h;
+        opts.guidance.landing_thrust_fraction = kappa;
+    }
+    opts
+}
+
 /// Status of a warm-start solve whose neighbour carries no stored solution.
 pub const STATUS_NO_WARM_START: &str = "no_warm_start";
 
@@ -94,13 +107,8 @@ impl<T: StrategyTag> StudySolver<T> {
 
     fn solve_with(&self, sample: &Sample, deadline: Instant, attempt: usize) -> Tagged<T> {
         let inputs = self.inputs(sample);
-        let mut opts = RecoveryOptions::for_strategy(&self.cfg, T::STRATEGY);
+        let mut opts = multistart_options(&self.cfg, T::STRATEGY, attempt);
         opts.sqp.deadline = Some(deadline);
-        if attempt > 0 {
-            let [h, kappa] = multistart_guidance(self.cfg.study.seed, attempt);
-            opts.guidance.entry_burn_start_altitude_m = h;
-            opts.guidance.landing_thrust_fraction = kappa;
-        }
         let t0 = Instant::now();
         let res = crate::recovery::solve_recovery_with(&self.cfg, &inputs, &self.dynm, &opts);
         let note = (attempt > 0 && self.cfg.solver.starts_per_sample <= 1)
