@@ -78,7 +78,7 @@ pub struct StrategyFindings {
     /// Feasible samples whose optimum has no entry burn.
     pub feasible_without_entry_burn: usize,
     /// Solved samples whose re-propagated loads exceed a configured limit by more than 1 %
-    /// between the nodes ([`SolveRecord::load_limit_excess`]; ringed on the maps).
+    /// between the nodes ([`SolveRecord::over_load_limit`]; ringed on the maps).
     pub samples_over_load_limit: usize,
     /// Samples proven infeasible (the margin problem converged to a negative margin).
     pub infeasible_samples: usize,
@@ -283,11 +283,7 @@ pub fn strategy_findings(
         .count();
     let samples_over_load_limit = records
         .iter()
-        .filter(|r| {
-            r.has_margin()
-                && r.load_limit_excess(&cfg.constraints, strategy)
-                    > crate::recovery::refine::ACCEPT_VIOLATION_FRACTION
-        })
+        .filter(|r| r.over_load_limit(&cfg.constraints, strategy))
         .count();
     Ok(StrategyFindings {
         strategy: strategy.name().to_string(),

@@ -34,7 +34,7 @@ pub(crate) fn fpa_axis() -> Axis {
 /// The sample overlays of one slice: design samples by kind, test points, failed solves, and
 /// a ring around every solved sample whose re-propagated loads exceed a configured limit by
 /// more than the 1 % the recovery solve accepts between the nodes
-/// ([`ACCEPT_VIOLATION_FRACTION`], [`SolveRecord::load_limit_excess`]; the records' `reason`
+/// ([`SolveRecord::over_load_limit`]; the records' `reason`
 /// states every excess above `constraints.path_tol_fraction`, 0.1 %).
 pub(crate) fn sample_overlays(
     cfg: &Config,
@@ -82,7 +82,7 @@ pub(crate) fn sample_overlays(
     );
     let flagged = (
         over.as_str(),
-        pick(&|r| ok(r) && r.load_limit_excess(&cfg.constraints, strategy) > tol),
+        pick(&|r| r.over_load_limit(&cfg.constraints, strategy)),
         Marker::Ring,
         Rgb::BLACK,
     );

@@ -272,6 +272,16 @@ impl SolveRecord {
         Ok(out)
     }
 
+    /// A solved record (computed margin) whose re-propagated loads exceed a configured limit by
+    /// more than the 1 % the recovery solve accepts between the nodes
+    /// ([`crate::recovery::refine::ACCEPT_VIOLATION_FRACTION`], [`Self::load_limit_excess`]):
+    /// ringed on the maps, counted in the findings.
+    pub fn over_load_limit(&self, c: &ConstraintsConfig, strategy: Strategy) -> bool {
+        self.has_margin()
+            && self.load_limit_excess(c, strategy)
+                > crate::recovery::refine::ACCEPT_VIOLATION_FRACTION
+    }
+
     /// The largest excess of this record's peak loads (those of the re-propagated trajectory,
     /// [`crate::verify`]) over the configured limits `c`: the largest `peak/limit − 1` of the
     /// dynamic pressure, heat flux, axial load and angle of attack (the α limit of
