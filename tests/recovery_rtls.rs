@@ -48,6 +48,12 @@ fn nominal_rtls_solves_to_a_feasible_optimum_on_the_pad() {
     );
     assert_eq!(sol.status, Status::Optimal, "{}", sol.message);
     assert!(sol.feasible);
+    // no entry burn: the with-entry-burn optimum holds its burn at the 1 s minimum (1571.47 kg),
+    // and without it the stage lands 6.3 kg heavier (1577.7 kg; measured, session 8)
+    assert_eq!(
+        sol.structure,
+        Some(mecomap::recovery::Structure::WithoutEntryBurn)
+    );
     let c = &cfg.constraints;
     assert!(
         (sol.touchdown.altitude_m - cfg.landing.pad_altitude_m).abs() <= 0.1,

@@ -930,15 +930,9 @@ pub(crate) fn solve_structures(
             time_s: t0.elapsed().as_secs_f64(),
             message: sol.message.clone(),
         });
-        let better = match &best {
-            None => true,
-            Some((_, bs, ba)) => {
-                let key =
-                    |s: &OcpSolution, a: &Assessment| (a.feasible, s.status == Status::Optimal);
-                let (kn, kb) = (key(&sol, &a), key(bs, ba));
-                kn > kb || (kn == kb && a.landing_mass_kg > ba.landing_mass_kg)
-            }
-        };
+        let better = best
+            .as_ref()
+            .is_none_or(|(_, bs, ba)| better_assessed((&sol, &a), (bs, ba)));
         if opts.margin_problem {
             tried.push((prob.clone(), sol.to_guess()));
         }
@@ -958,6 +952,11 @@ pub(crate) fn solve_structures(
         } else {
             b
         };
+        let (without, mut tries) =
+            entry_burn_dropped(cfg, dynm, opts, (&prob, &sol, &a), &mut build);
+        iterations += tries.iter().map(|a| a.iterations).sum::<usize>();
+        out.attempts.append(&mut tries);
+        let (prob, sol, a) = without.unwrap_or((prob, sol, a));
         out.structure = Some(prob.structure);
         out.status = sol.status;
         out.message = sol.message.clone();
@@ -1024,6 +1023,173 @@ pub(crate) fn solve_structures(
     (out, kept)
 }
 
+/// The ranking of two assessed solutions of [`solve_structures`]: feasible first, then
+/// converged (`optimal`), then the heavier landing mass.
+fn better_assessed(new: (&OcpSolution, &Assessment), old: (&OcpSolution, &Assessment)) -> bool {
+    let key = |s: &OcpSolution, a: &Assessment| (a.feasible, s.status == Status::Optimal);
+    let (kn, ko) = (key(new.0, new.1), key(old.0, old.1));
+    kn > ko || (kn == ko && new.1.landing_mass_kg > old.1.landing_mass_kg)
+}
+
+/// Name of the entry-burn phase in both strategies' problems.
+pub const ENTRY_BURN_PHASE: &str = "entry burn";
+
+/// Relative tolerance on "the entry burn lasts its minimum duration" in
+/// [`entry_burn_dropped`].
+const AT_MINIMUM_REL: f64 = 1e-3;
+
+/// The structure without an entry burn, solved from a feasible with-entry-burn optimum whose
+/// entry burn lasts its minimum duration (`solver.entry_burn_min_s`, within 0.1 %).
+///
+/// An entry burn held at its minimum duration is one the optimum would shorten further if it
+/// could (the bound is active): the burn is not needed for the loads, and the structure
+/// without it is the natural candidate — but from the guidance law its solve can end falsely
+/// "locally infeasible" (the interior point's restoration). Measured on the RTLS nominal case
+/// (1700 m/s, 70°, 35 km): with an entry burn of 1.00 s, 1571.47 kg; from the guidance law the
+/// structure without ended locally infeasible (138 iterations), but from the with-entry-burn
+/// optimum, its entry-burn phase removed and the other phases' (refined) meshes kept, it
+/// converged to 1577.78 kg (optimal, every re-propagated limit within the refinement
+/// tolerance). In results/paper (solved before this step), 104 of the 105 RTLS samples that
+/// kept an entry burn had it at its 1 s minimum; 5 of 237 DRL.
+///
+/// The guess is the optimum's own trajectory without its entry-burn phase (the ballistic arc
+/// then ends a burn's duration before the coast begins: a defect the warm start removes); the
+/// solve is warm ([`SqpSettings::warm_start`]: the small barrier keeps it near the guess), then
+/// refined like any other ([`super::refine`]). The result replaces the kept one only when it is
+/// better by [`better_assessed`]. Returns it (if so) and the attempts made (none when the
+/// conditions do not hold or the problem cannot be built).
+#[allow(clippy::type_complexity)]
+fn entry_burn_dropped(
+    cfg: &Config,
+    dynm: &RecoveryDynamics,
+    opts: &RecoveryOptions,
+    kept: (&RecoveryProblem, &OcpSolution, &Assessment),
+    build: &mut impl FnMut(Structure) -> std::result::Result<RecoveryProblem, String>,
+) -> (
+    Option<(RecoveryProblem, OcpSolution, Assessment)>,
+    Vec<Attempt>,
+) {
+    let (kprob, ksol, ka) = kept;
+    let mut attempts = Vec::new();
+    let at_minimum = ksol.phases.iter().position(|p| {
+        p.name == ENTRY_BURN_PHASE
+            && p.duration <= opts.entry_burn_min_s * (1.0 + AT_MINIMUM_REL) + 1e-9
+    });
+    let Some(k) = at_minimum else {
+        return (None, attempts);
+    };
+    if kprob.structure != Structure::WithEntryBurn
+        || !ka.feasible
+        || !opts.structures.contains(&Structure::WithoutEntryBurn)
+    {
+        return (None, attempts);
+    }
+    let t0 = Instant::now();
+    let Ok(mut prob) = build(Structure::WithoutEntryBurn) else {
+        return (None, attempts);
+    };
+    if prob.ocp.phases.len() + 1 != kprob.ocp.phases.len() {
+        return (None, attempts);
+    }
+    let (guess, coast_mesh) = merge_entry_burn(&ksol.to_guess(), k, &kprob.ocp.phases[k + 1].mesh);
+    prob.guess = guess;
+    for (i, ph) in prob.ocp.phases.iter_mut().enumerate() {
+        ph.mesh = match i.cmp(&k) {
+            std::cmp::Ordering::Less => kprob.ocp.phases[i].mesh.clone(),
+            std::cmp::Ordering::Equal => coast_mesh.clone(),
+            std::cmp::Ordering::Greater => kprob.ocp.phases[i + 1].mesh.clone(),
+        };
+    }
+    let what = format!(
+        "from the {} optimum (entry burn at its {:.2} s minimum)",
+        kprob.structure.as_str(),
+        opts.entry_burn_min_s
+    );
+    let mut o = opts.clone();
+    o.sqp.warm_start = true;
+    let sol = match solve_with_restarts(&prob, &o, opts.refine_sqp_iterations) {
+        Ok(s) => s,
+        Err(e) => {
+            attempts.push(Attempt {
+                structure: prob.structure,
+                status: Status::NumericalFailure,
+                feasible: false,
+                landing_mass_kg: f64::NAN,
+                iterations: 0,
+                time_s: t0.elapsed().as_secs_f64(),
+                message: format!("{what}: {e}"),
+            });
+            return (None, attempts);
+        }
+    };
+    let a = assess(cfg, dynm, &prob, &sol);
+    attempts.push(Attempt {
+        structure: prob.structure,
+        status: sol.status,
+        feasible: a.feasible,
+        landing_mass_kg: a.landing_mass_kg,
+        iterations: sol.iterations,
+        time_s: t0.elapsed().as_secs_f64(),
+        message: format!("{what}: {}", sol.message),
+    });
+    if !better_assessed((&sol, &a), (ksol, ka)) {
+        return (None, attempts);
+    }
+    let (prob, sol, a) = if a.feasible && opts.mesh_refinements > 0 {
+        let (p, s, a, passes) = super::refine::refine(cfg, dynm, opts, (prob, sol, a));
+        attempts.extend(passes.into_iter().map(|mut p| {
+            p.message = format!("{what}: {}", p.message);
+            p
+        }));
+        (p, s, a)
+    } else {
+        (prob, sol, a)
+    };
+    let better = better_assessed((&sol, &a), (ksol, ka));
+    (better.then_some((prob, sol, a)), attempts)
+}
+
+/// The guess of a with-entry-burn solution `g` without its entry-burn phase `k`: the burn's
+/// samples become the start of the following coast (τ rescaled over the two durations, the
+/// throttle dropped), so the guess stays continuous in time and state and only the burn's
+/// thrust is missing (a defect in the first segment). Returns it and the coast's mesh
+/// fractions: `coast_mesh` rescaled, its first segment extended over the burn.
+fn merge_entry_burn(
+    g: &crate::ocp::OcpGuess,
+    k: usize,
+    coast_mesh: &[f64],
+) -> (crate::ocp::OcpGuess, Vec<f64>) {
+    let mut out = g.clone();
+    let burn = out.phases.remove(k);
+    let coast = &mut out.phases[k];
+    let total = burn.duration + coast.duration;
+    let f = if total > 0.0 {
+        burn.duration / total
+    } else {
+        0.0
+    };
+    let nu = coast.controls.first().map_or(0, Vec::len);
+    let mut tau: Vec<f64> = burn.tau.iter().map(|t| t * f).collect();
+    let mut states = burn.states.clone();
+    let mut controls: Vec<Vec<f64>> = burn
+        .controls
+        .iter()
+        .map(|u| u[..nu.min(u.len())].to_vec())
+        .collect();
+    tau.extend(coast.tau.iter().map(|t| f + t * (1.0 - f)));
+    states.extend(coast.states.iter().cloned());
+    controls.extend(coast.controls.iter().cloned());
+    coast.duration = total;
+    coast.tau = tau;
+    coast.states = states;
+    coast.controls = controls;
+    let mut mesh: Vec<f64> = coast_mesh.iter().map(|s| s * (1.0 - f)).collect();
+    if let Some(first) = mesh.first_mut() {
+        *first += f;
+    }
+    (out, mesh)
+}
+
 /// Bounds the load rows of `rp` (and its angle-of-attack row when `aoa`) also at the quarters
 /// of every segment of `ph`, on the interpolants: load peaks fall between the collocation
 /// points, and seed 001's limits must hold on the flown trajectory.
@@ -1052,9 +1218,29 @@ pub fn solve_problem(
     opts: &RecoveryOptions,
     prob: &RecoveryProblem,
 ) -> (RecoverySolution, Option<RecoveryProblem>) {
+    solve_problems(cfg, dynm, strategy, opts, std::slice::from_ref(prob))
+}
+
+/// [`solve_problem`] for several assembled problems, one per structure (in the order given):
+/// solved as the structures of one recovery solve, the better kept, including the structure
+/// without an entry burn solved from a with-entry-burn optimum at its minimum duration
+/// ([`entry_burn_dropped`], when both structures are given).
+pub fn solve_problems(
+    cfg: &Config,
+    dynm: &RecoveryDynamics,
+    strategy: Strategy,
+    opts: &RecoveryOptions,
+    probs: &[RecoveryProblem],
+) -> (RecoverySolution, Option<RecoveryProblem>) {
     let mut o = opts.clone();
-    o.structures = vec![prob.structure];
-    solve_structures(cfg, dynm, strategy, &o, |_| Ok(prob.clone()))
+    o.structures = probs.iter().map(|p| p.structure).collect();
+    solve_structures(cfg, dynm, strategy, &o, |structure| {
+        probs
+            .iter()
+            .find(|p| p.structure == structure)
+            .cloned()
+            .ok_or_else(|| format!("no {} problem given", structure.as_str()))
+    })
 }
 
 /// The feasibility margin on the infeasible side (SPEC §3): minimise the MECO mass m₀ ≥ m_MECO
@@ -1237,5 +1423,46 @@ mod tests {
             assert_eq!(c.scale.len(), no);
             assert!((c.lower[no - 1] - 5f64.to_radians().cos()).abs() < 1e-15);
         }
+    }
+
+    /// The entry burn merged into the coast: one phase fewer, the coast lasting both durations,
+    /// its samples the burn's then the coast's on a non-decreasing τ (the burn's rescaled to its
+    /// share), the throttle dropped, the states kept; the mesh still sums to 1, its first
+    /// segment covering the burn.
+    #[test]
+    fn entry_burn_merges_into_the_following_coast() {
+        use crate::ocp::{OcpGuess, PhaseGuess};
+        let x = |v: f64| vec![v; 7];
+        let phase = |d: f64, tau: Vec<f64>, nu: usize, x0: f64| PhaseGuess {
+            duration: d,
+            states: tau.iter().map(|t| x(x0 + t)).collect(),
+            controls: tau.iter().map(|_| vec![0.5; nu]).collect(),
+            tau,
+        };
+        let g = OcpGuess {
+            phases: vec![
+                phase(270.0, vec![0.0, 1.0], 3, 0.0),
+                phase(2.0, vec![0.0, 0.5, 1.0], 4, 1.0),
+                phase(198.0, vec![0.0, 0.5, 1.0], 3, 2.0),
+                phase(3.0, vec![0.0, 1.0], 4, 3.0),
+            ],
+            parameters: vec![],
+        };
+        let (m, mesh) = merge_entry_burn(&g, 1, &[0.5, 0.25, 0.25]);
+        assert_eq!(m.phases.len(), 3);
+        let c = &m.phases[1];
+        assert_eq!(c.duration, 200.0);
+        let want = [0.0, 0.005, 0.01, 0.01, 0.505, 1.0];
+        assert_eq!(c.tau.len(), want.len());
+        assert!(c.tau.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-12));
+        assert!(c.tau.windows(2).all(|w| w[0] <= w[1]));
+        assert!(c.controls.iter().all(|u| u.len() == 3));
+        assert_eq!(c.states[0], x(1.0));
+        assert_eq!(c.states[2], x(2.0));
+        assert_eq!(c.states[5], x(3.0));
+        assert_eq!(m.phases[2], g.phases[3]);
+        assert!((mesh.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        assert!((mesh[0] - (0.01 + 0.99 * 0.5)).abs() < 1e-12);
+        assert!((mesh[1] - 0.99 * 0.25).abs() < 1e-12);
     }
 }

@@ -123,7 +123,7 @@ fn build_drl_from(
                 guess,
                 names: vec![
                     "ballistic arc",
-                    "entry burn",
+                    super::common::ENTRY_BURN_PHASE,
                     "aerodynamic coast",
                     "landing burn",
                 ],

@@ -52,7 +52,7 @@ use super::rtls_guess::{propagate_rtls_guidance, RtlsGuided};
 pub const PHASE_NAMES: [&str; 5] = [
     "boost-back burn",
     "ballistic arc",
-    "entry burn",
+    super::common::ENTRY_BURN_PHASE,
     "aerodynamic coast",
     "landing burn",
 ];

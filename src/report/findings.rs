@@ -21,7 +21,8 @@
 //!   per map slice of the third variable, and the solved samples' outcomes.
 //! - **The comparison** (§5.3): the region areas and mean difference of
 //!   [`super::compare()`], and the RTLS samples whose optimum has no entry burn (the paper's
-//!   "two burns" solutions).
+//!   "two burns" solutions, "in certain instances": agrees when some but at most half of the
+//!   feasible samples have none).
 //!
 //! Everything here is a measurement of this run; the paper's side is its text, quoted.
 
@@ -601,21 +602,30 @@ pub fn claims(
     );
     push(
         "§5.1, §5.3",
-        "Several RTLS optima use only two burns (boost-back and landing, no entry burn).",
+        "In certain instances the RTLS optimum bypasses the entry burn (only the boost-back and \
+         landing burns); the typical profile, as Falcon 9's, has one.",
         match rtls {
-            Some(f) => (
-                format!(
-                    "{} of {} feasible RTLS samples have no entry burn",
-                    f.feasible_without_entry_burn, f.feasible_samples
-                ),
-                if f.feasible_samples == 0 {
-                    Verdict::Undetermined
-                } else if f.feasible_without_entry_burn > 0 {
-                    Verdict::Agrees
-                } else {
-                    Verdict::Disagrees
-                },
-            ),
+            Some(f) => {
+                let (n, of) = (f.feasible_without_entry_burn, f.feasible_samples);
+                let most = 2 * n > of;
+                (
+                    format!(
+                        "{n} of {of} feasible RTLS samples have no entry burn{}",
+                        if most {
+                            ": the rule here, not the exception"
+                        } else {
+                            ""
+                        }
+                    ),
+                    if of == 0 {
+                        Verdict::Undetermined
+                    } else if n > 0 && !most {
+                        Verdict::Agrees
+                    } else {
+                        Verdict::Disagrees
+                    },
+                )
+            }
             None => missing("RTLS study"),
         },
     );
@@ -766,6 +776,31 @@ mod tests {
         );
         assert_eq!(by("rises as the FPA"), Verdict::Undetermined);
         assert_eq!(by("no significant impact"), Verdict::Disagrees);
+    }
+
+    /// The entry-burn claim: some samples without one agree, none or most disagree.
+    #[test]
+    fn entry_burn_claim_wants_a_minority_without_one() {
+        let verdict = |without: usize| {
+            let mut r = f(vec![(30.0, 0.9), (15.0, 0.8), (1.0, 0.55)]);
+            r.strategy = "rtls".into();
+            r.feasible_without_entry_burn = without;
+            let c = claims(Some(&r), None, None);
+            let claim = c
+                .iter()
+                .find(|c| c.paper.contains("bypasses the entry burn"))
+                .unwrap();
+            (claim.verdict, claim.mecomap.clone())
+        };
+        assert_eq!(verdict(0).0, Verdict::Disagrees);
+        assert_eq!(verdict(3).0, Verdict::Agrees);
+        assert_eq!(verdict(5).0, Verdict::Agrees);
+        let (v, text) = verdict(9);
+        assert_eq!(v, Verdict::Disagrees);
+        assert!(
+            text.contains("9 of 10") && text.contains("the rule here"),
+            "{text}"
+        );
     }
 
     #[test]
