@@ -1047,16 +1047,23 @@ const AT_MINIMUM_REL: f64 = 1e-3;
 /// "locally infeasible" (the interior point's restoration). Measured on the RTLS nominal case
 /// (1700 m/s, 70°, 35 km): with an entry burn of 1.00 s, 1571.47 kg; from the guidance law the
 /// structure without ended locally infeasible (138 iterations), but from the with-entry-burn
-/// optimum, its entry-burn phase removed and the other phases' (refined) meshes kept, it
-/// converged to 1577.78 kg (optimal, every re-propagated limit within the refinement
-/// tolerance). In results/paper (solved before this step), 104 of the 105 RTLS samples that
-/// kept an entry burn had it at its 1 s minimum; 5 of 237 DRL.
+/// optimum it converged to 1577.66 kg (optimal, every re-propagated limit within the
+/// refinement tolerance; 332 iterations, 3.7 s). In the session-6 paper study (solved before
+/// this step), 104 of the 105 RTLS samples that kept an entry burn had it at its 1 s minimum;
+/// 5 of 237 DRL.
 ///
-/// The guess is the optimum's own trajectory without its entry-burn phase (the ballistic arc
-/// then ends a burn's duration before the coast begins: a defect the warm start removes); the
-/// solve is warm ([`SqpSettings::warm_start`]: the small barrier keeps it near the guess), then
-/// refined like any other ([`super::refine`]). The result replaces the kept one only when it is
-/// better by [`better_assessed`]. Returns it (if so) and the attempts made (none when the
+/// The guess is the optimum's own trajectory with the entry burn merged into the following
+/// coast ([`merge_entry_burn`]: continuous in time and state, only the burn's thrust missing),
+/// on the optimum's (refined) meshes; the solve is the refinement passes' (
+/// [`RecoveryOptions::refine_sqp_iterations`] Sℓ1QP iterations, then the interior point warm,
+/// [`SqpSettings::warm_start`]), then refined like any other ([`super::refine`]). Measured on
+/// the six RTLS nominal solves of `recovery_checks::rtls_perturbed_guesses_agree_after_refinement`:
+/// the burn's phase simply removed (a 1 s gap in the guess) and the interior point alone
+/// converged from 4 of the 6 optima, "locally infeasible" from the other 2; merged and with the
+/// SQP lead, from all 6. The result replaces the kept one only when it is better by
+/// [`better_assessed`]. The reverse (an entry burn added to an optimum without one) is not
+/// tried: the with-entry-burn structure's guidance-law solve has not shown the false
+/// infeasibility. Returns the result (if better) and the attempts made (none when the
 /// conditions do not hold or the problem cannot be built).
 #[allow(clippy::type_complexity)]
 fn entry_burn_dropped(

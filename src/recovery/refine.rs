@@ -50,7 +50,9 @@
 //! Measured with the default 0.1 % (release, `mecomap solve`): DRL nominal 1613.72 kg
 //! (+0.14 %) → one pass → 1613.23 kg (+0.04 %), against 1612.95 kg (+0.04 %) with every
 //! phase's segments doubled (0.28 kg apart; 0.77 kg without refinement); RTLS nominal
-//! 1582.75 kg (+6.33 %) → two passes → 1571.47 kg (+0.04 %, defects 0.08 m, 0.05 m/s).
+//! 1582.75 kg (+6.33 %) → two passes → 1571.47 kg (+0.04 %, defects 0.08 m, 0.05 m/s), its entry
+//! burn at the 1 s minimum; the structure without one, solved from there
+//! ([`super::common`]'s `entry_burn_dropped`), needs no further pass: 1577.66 kg (+0.04 %).
 
 use crate::config::Config;
 use crate::dynamics::RecoveryDynamics;
