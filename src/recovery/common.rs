@@ -594,6 +594,22 @@ pub struct Attempt {
     pub message: String,
 }
 
+impl Attempt {
+    /// An attempt of `structure` that produced no solution (status `numerical_failure`, no
+    /// landing mass, no iterations), started at `t0`.
+    pub(crate) fn failed(structure: Structure, t0: Instant, message: String) -> Self {
+        Self {
+            structure,
+            status: Status::NumericalFailure,
+            feasible: false,
+            landing_mass_kg: f64::NAN,
+            iterations: 0,
+            time_s: t0.elapsed().as_secs_f64(),
+            message,
+        }
+    }
+}
+
 /// The result of a recovery solve.
 #[derive(Clone, Debug)]
 pub struct RecoverySolution {
@@ -892,15 +908,7 @@ pub(crate) fn solve_structures(
     let mut messages = Vec::new();
     for &structure in &opts.structures {
         let t0 = Instant::now();
-        let failed = |message: String| Attempt {
-            structure,
-            status: Status::NumericalFailure,
-            feasible: false,
-            landing_mass_kg: f64::NAN,
-            iterations: 0,
-            time_s: t0.elapsed().as_secs_f64(),
-            message,
-        };
+        let failed = |message: String| Attempt::failed(structure, t0, message);
         let prob = match build(structure) {
             Ok(p) => p,
             Err(e) => {
@@ -1117,15 +1125,7 @@ fn entry_burn_dropped(
     let sol = match solve_with_restarts(&prob, &o, opts.refine_sqp_iterations) {
         Ok(s) => s,
         Err(e) => {
-            attempts.push(Attempt {
-                structure: prob.structure,
-                status: Status::NumericalFailure,
-                feasible: false,
-                landing_mass_kg: f64::NAN,
-                iterations: 0,
-                time_s: t0.elapsed().as_secs_f64(),
-                message: format!("{what}: {e}"),
-            });
+            attempts.push(Attempt::failed(prob.structure, t0, format!("{what}: {e}")));
             return (None, attempts);
         }
     };

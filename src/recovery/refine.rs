@@ -56,7 +56,6 @@
 
 use crate::config::Config;
 use crate::dynamics::RecoveryDynamics;
-use crate::nlp::Status;
 use crate::ocp::{OcpGuess, OcpSolution, PhaseGuess};
 use crate::verify::{verify_solution, SegmentVerification, Verification};
 
@@ -194,15 +193,7 @@ pub(crate) fn refine(
         for (ph, m) in next.ocp.phases.iter_mut().zip(meshes) {
             ph.mesh = m;
         }
-        let mut attempt = Attempt {
-            structure: prob.structure,
-            status: Status::NumericalFailure,
-            feasible: false,
-            landing_mass_kg: f64::NAN,
-            iterations: 0,
-            time_s: 0.0,
-            message: String::new(),
-        };
+        let mut attempt = Attempt::failed(prob.structure, t0, String::new());
         let what = format!(
             "mesh refinement {pass}: re-propagated violation {:+.2} % > {:.2} %, {before} → \
              {after} segments",
