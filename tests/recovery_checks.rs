@@ -10,6 +10,10 @@
 //! * Through the whole pipeline (both structures, mesh refinement, the structure without an
 //!   entry burn from a minimum-burn optimum) the five RTLS perturbations end 0.137 kg apart at
 //!   most, all without an entry burn (see the test): neighbouring local optima, not the mesh.
+//! * The reported RTLS optimum is a converged KKT point (an active-set polish moves it by
+//!   0.015 kg), one of several: warm re-solves reach others up to 0.9 kg heavier, a tenfold
+//!   attitude regulariser spreads the perturbations over 1.9 kg (see
+//!   `rtls_reported_optimum_is_a_converged_kkt_point`).
 //! * The problem is symmetric about the polar axis: shifting the MECO longitude by 40° leaves
 //!   the landing mass unchanged (0.05 kg: solver tolerance) and shifts the landing longitude
 //!   by 40° and keeps the landing latitude (both within 5e-3°, about 550 m: the landing point
@@ -331,8 +335,8 @@ fn drl_margin_is_continuous_across_the_budget_boundary() {
 /// (unperturbed), 1577.6600 (×2), 1577.7955 and 1577.7850 kg (×2): 0.137 kg apart at most,
 /// not within 0.1 kg. Doubling the refined meshes: 1577.6183, 1577.6193, 1577.8376 and
 /// 1577.6521 kg — the spread is neighbouring local optima of the discretised problem, not
-/// the mesh (the barrier's duality gap at `kkt_tolerance` 1e-6 is ≈ 0.1 kg too, measured in
-/// session 7). Asserted: every result feasible, without an entry burn, within 0.2 kg of the
+/// the mesh, and not the barrier's duality gap (≈ 0.015 kg, measured in session 9: see
+/// [`rtls_reported_optimum_is_a_converged_kkt_point`]). Asserted: every result feasible, without an entry burn, within 0.2 kg of the
 /// unperturbed one.
 ///
 /// Before (session 7, the structure without an entry burn only from the guidance law): the
@@ -462,4 +466,81 @@ fn doubled_mesh_landing_mass(
     );
     assert!(d.feasible, "{}", d.message);
     d.landing_mass_kg
+}
+
+/// What the reported RTLS nominal optimum is: a converged KKT point of its discretised problem,
+/// one of several within a kilogram or two.
+///
+/// * Polished by the active-set Sℓ1QP on the same mesh (no barrier term, complementarity
+///   exact), the landing mass moves by less than 0.05 kg: the interior point's barrier gap at
+///   `kkt_tolerance` 1e-6 (final μ = 1e-7). Measured (session 9): +0.0152 kg (1577.6588 →
+///   1577.6740 kg), the same as an interior-point re-solve at tolerance 1e-9 (1577.6740 kg).
+/// * Re-solved warm by the interior point (μ₀ = 1e-4, as a refinement pass) it may move to a
+///   neighbouring KKT point. Measured from the six results of
+///   [`rtls_perturbed_guesses_agree_after_refinement`]: two of six stay (1577.6588, 1577.7955
+///   kg), two move to 1577.7709 kg and two to 1578.5353 kg, all feasible on the re-propagated
+///   trajectory; the last differ mainly in where the prescribed-attitude ballistic arc hands
+///   over to the free-attitude aerodynamic coast (at 104.4 km instead of 95.8 km altitude,
+///   where the attitude has no effect: a direction in which only the discretisation decides).
+///   Holding that hand-over time fixed at ±1 s steps around the optimum and re-solving gives
+///   landing masses that rise and fall by up to 0.3 kg from one step to the next. With the
+///   attitude regulariser raised tenfold (1e-2) the five perturbations of the pipeline spread
+///   over 1.86 kg (1577.44 … 1579.30 kg). The RTLS landing masses mecomap reports are thus local
+///   optima, not certified global ones, at the level of about 1–2 kg (0.2–0.5 % of the
+///   ≈ 420 kg of propellant).
+///
+/// Asserted: the polish within 0.05 kg; every warm re-solve optimal and feasible, and none
+/// more than 4 kg (≈ 1 % of the propellant) heavier than the reported optimum.
+#[test]
+#[ignore = "expensive: a refined RTLS solve, its polish and warm re-solves"]
+fn rtls_reported_optimum_is_a_converged_kkt_point() {
+    use mecomap::recovery::common::{solve_problem, solve_problems};
+    let (cfg, dynm, o, probs) = rtls_nominal_problems();
+    let (s, kept) = solve_problems(&cfg, &dynm, Strategy::Rtls, &o, &probs);
+    assert!(s.feasible, "{}", s.message);
+    let mut kept = kept.unwrap();
+    let sol = s.solution.clone().unwrap();
+    let m = s.landing_mass_kg;
+    let mut st = o.sqp.clone();
+    st.method = mecomap::nlp::NlpMethod::Sqp;
+    st.max_iterations = 100;
+    let polished = mecomap::ocp::solve(&kept.ocp, &sol.to_guess(), &st).unwrap();
+    let m_sqp = polished.phases.last().unwrap().final_state()[6];
+    println!(
+        "reported m_f {m:.4} kg; Sℓ1QP polish: {:?} m_f {m_sqp:.4} kg ({:+.4} kg, {} it)",
+        polished.status,
+        m_sqp - m,
+        polished.iterations
+    );
+    assert_eq!(polished.status, mecomap::nlp::Status::Optimal);
+    assert!((m_sqp - m).abs() < 0.05, "{m_sqp} vs {m} kg");
+    let mut od = o.clone();
+    od.mesh_refinements = 0;
+    od.sqp.warm_start = true;
+    let mut best = s;
+    for hop in 0..3 {
+        kept.guess = best.solution.as_ref().unwrap().to_guess();
+        let (t, kt) = solve_problem(&cfg, &dynm, Strategy::Rtls, &od, &kept);
+        println!(
+            "warm re-solve {hop}: {:?} feasible {} m_f {:.4} kg ({:+.4} kg), violation {:+.3} %, {} it",
+            t.status,
+            t.feasible,
+            t.landing_mass_kg,
+            t.landing_mass_kg - m,
+            100.0 * t.max_path_violation_fraction,
+            t.iterations
+        );
+        assert_eq!(t.status, mecomap::nlp::Status::Optimal, "{}", t.message);
+        assert!(t.feasible, "{}", t.message);
+        assert!(
+            t.landing_mass_kg < m + 4.0,
+            "{} vs {m} kg",
+            t.landing_mass_kg
+        );
+        if t.landing_mass_kg <= best.landing_mass_kg + 0.005 {
+            break;
+        }
+        best = t;
+        kept = kt.unwrap();
+    }
 }
