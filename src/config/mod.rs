@@ -595,7 +595,13 @@ pub struct SolverConfig {
     /// guidance-law guess only; more: also the first multistart guesses). The recovery
     /// problems have several local optima (DRL nominal: 1608.9–1629.2 kg from six guesses).
     pub starts_per_sample: u32,
-    /// Wall-clock budget per sample, s.
+    /// Wall-clock budget per sample attempt, s: a safety net against a solve that hangs, not
+    /// a tuning knob. The solves are bounded by their iteration limits (`max_iterations`, the
+    /// warm restarts, the refinement passes); a solve cut by the clock instead ends with
+    /// whatever stage it had reached, which depends on the machine's load — the one
+    /// non-deterministic input of a run. The default, 600 s (about 14 times the median RTLS
+    /// sample of session 8's paper study, 41.7 s with two runs sharing 2 cores), keeps runs
+    /// reproducible; session 8's 60 s cut the mesh refinement of 26 of its 123 RTLS samples.
     pub time_budget_s: f64,
     /// Minimum entry-burn duration of the "with entry burn" structure, s.
     pub entry_burn_min_s: f64,
@@ -632,7 +638,7 @@ impl Default for SolverConfig {
             kkt_tolerance: 1e-6,
             multistarts: 6,
             starts_per_sample: 1,
-            time_budget_s: 60.0,
+            time_budget_s: 600.0,
             entry_burn_min_s: 1.0,
             attitude_regularisation: 1e-3,
             method: NlpMethodChoice::InteriorPoint,
