@@ -483,7 +483,10 @@ fn doubled_mesh_landing_mass(
 ///   over to the free-attitude aerodynamic coast (at 104.4 km instead of 95.8 km altitude,
 ///   where the attitude has no effect: a direction in which only the discretisation decides).
 ///   Holding that hand-over time fixed at ±1 s steps around the optimum and re-solving gives
-///   landing masses that rise and fall by up to 0.3 kg from one step to the next. With the
+///   landing masses that rise and fall by up to 0.3 kg from one step to the next; fixing it
+///   instead by an event at the end of the ballistic arc (‖r‖ = r_pad + h, h = 90 or 100 km,
+///   warm from five of the six results, refined) does not remove the spread either (1574.6 …
+///   1577.4 kg, lower than free, three of five failing at 100 km). With the
 ///   attitude regulariser raised tenfold (1e-2) the five perturbations of the pipeline spread
 ///   over 1.86 kg (1577.44 … 1579.30 kg). The RTLS landing masses mecomap reports are thus local
 ///   optima, not certified global ones, at the level of about 1–2 kg (0.2–0.5 % of the
