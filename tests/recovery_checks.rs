@@ -2,17 +2,19 @@
 //! `cargo test --release --test suite recovery_checks -- --ignored --nocapture`).
 //!
 //! * Five randomly perturbed first guesses of the DRL nominal case agree on the landing mass
-//!   within 0.1 kg (issue #5); for the RTLS nominal case two of five reach a neighbouring
-//!   optimum 1.3 kg heavier (measured; 0.5 % asserted); larger changes of the DRL guidance law
-//!   reach other local optima (measured, feasibility asserted).
+//!   within 0.1 kg (issue #5); handed straight to the NLP (no pipeline), two of five RTLS
+//!   perturbations reach a neighbouring optimum 1.3 kg heavier (measured; 0.5 % asserted);
+//!   larger changes of the DRL guidance law reach other local optima (measured, feasibility
+//!   asserted).
 //! * Doubling the segments of every phase (12/24 → 24/48) changes it by less than 0.5 kg
-//!   (issue #5); for RTLS, doubling the refined mesh of the reported optimum does (0.041 kg).
-//! * Through the whole pipeline (both structures, mesh refinement, the structure without an
-//!   entry burn from a minimum-burn optimum) the five RTLS perturbations end 0.137 kg apart at
-//!   most, all without an entry burn (see the test): neighbouring local optima, not the mesh.
+//!   (issue #5); for RTLS, doubling the refined mesh of the reported optimum does (0.003 kg).
+//! * Through the whole pipeline of `mecomap solve` (both structures, mesh refinement, the
+//!   structure without an entry burn from a minimum-burn optimum continued to a 0.03 s burn)
+//!   the unperturbed and the five perturbed RTLS solves agree within 0.1 kg (issue #5;
+//!   measured 0.055 kg), all without an entry burn.
 //! * The reported RTLS optimum is a converged KKT point (an active-set polish moves it by
-//!   0.015 kg), one of several: warm re-solves reach others up to 0.9 kg heavier, a tenfold
-//!   attitude regulariser spreads the perturbations over 1.9 kg (see
+//!   0.017 kg), one of several: warm re-solves reach others up to 2 kg heavier, a tenfold
+//!   attitude regulariser spread the perturbations over 1.9 kg (see
 //!   `rtls_reported_optimum_is_a_converged_kkt_point`).
 //! * The problem is symmetric about the polar axis: shifting the MECO longitude by 40° leaves
 //!   the landing mass unchanged (0.05 kg: solver tolerance) and shifts the landing longitude
@@ -327,22 +329,22 @@ fn drl_margin_is_continuous_across_the_budget_boundary() {
 /// of `mecomap solve` (both structures from their perturbed guidance-law guesses — the
 /// perturbations of [`perturbed_guesses`] — then mesh refinement from the re-propagated loads,
 /// then the structure without an entry burn from a with-entry-burn optimum whose burn sits at
-/// its 1 s minimum). Issue #5 asks for agreement within 0.1 kg.
+/// its 1 s minimum, continued to a 0.03 s burn first). Issue #5 asks for agreement within
+/// 0.1 kg; asserted: every result feasible and without an entry burn, the six landing masses
+/// within 0.1 kg of each other.
 ///
-/// Measured (session 8, release): all six solves end without an entry burn — from the guidance
-/// law that structure ends falsely "locally infeasible" every time, and it is the
-/// with-entry-burn optimum at its minimum burn that hands it a start — at 1577.6588 kg
-/// (unperturbed), 1577.6600 (×2), 1577.7955 and 1577.7850 kg (×2): 0.137 kg apart at most,
-/// not within 0.1 kg. Doubling the refined meshes: 1577.6183, 1577.6193, 1577.8376 and
-/// 1577.6521 kg — the spread is neighbouring local optima of the discretised problem, not
-/// the mesh, and not the barrier's duality gap (≈ 0.015 kg, measured in session 9: see
-/// [`rtls_reported_optimum_is_a_converged_kkt_point`]). Asserted: every result feasible, without an entry burn, within 0.2 kg of the
-/// unperturbed one.
+/// Measured (session 10, release): all six end without an entry burn (from the guidance law
+/// that structure ends falsely "locally infeasible" every time; it is the with-entry-burn
+/// optimum at its minimum burn that hands it a start), at 1577.6104 kg (unperturbed),
+/// 1577.6585 (×2), 1577.6104, 1577.6032 (×2) kg: 0.055 kg apart at most, Δ ≤ 0.048 kg.
+/// Doubling the refined meshes: −0.0033, +0.0442, +0.0017 kg. About 19–22 s per solve.
 ///
-/// Before (session 7, the structure without an entry burn only from the guidance law): the
-/// five ended with a 1 s entry burn at 1571.4694 kg (3 of 5) and 1571.6287 kg (2 of 5), 6.2 kg
-/// below the optimum without it, the burn's timing a nearly flat direction with local optima
-/// within ≈ 0.7 kg.
+/// Before the continuation (session 8/9: the 1 s burn dropped at once): 1577.6588,
+/// 1577.6600 (×2), 1577.7955, 1577.7850 kg (×2), 0.137 kg apart — although the six
+/// with-entry-burn optima agreed to 1e-4 kg: different KKT points of the same mesh (doubled:
+/// 1577.6183 … 1577.8376 kg), reached by a path from a start 30 m/s off the dynamics.
+/// Session 7 (the structure without an entry burn only from the guidance law): a 1 s entry
+/// burn at 1571.4694 kg (3 of 5) and 1571.6287 kg (2 of 5), 6.2 kg lighter.
 #[test]
 #[ignore = "expensive: six refined RTLS solves"]
 fn rtls_perturbed_guesses_agree_after_refinement() {
@@ -350,11 +352,13 @@ fn rtls_perturbed_guesses_agree_after_refinement() {
     let (cfg, dynm, o, probs) = rtls_nominal_problems();
     let solve = |p: &[mecomap::recovery::RecoveryProblem]| {
         let (s, kept) = solve_problems(&cfg, &dynm, Strategy::Rtls, &o, p);
+        let sol = s.solution.as_ref().unwrap();
         println!(
-            "{:?} feasible {} m_f {:.4} kg, {}, violation {:+.3} %, {} it, {:.1} s",
+            "{:?} feasible {} m_f {:.4} kg, regulariser {:.4} kg-equivalent, {}, violation {:+.3} %, {} it, {:.1} s",
             s.status,
             s.feasible,
             s.landing_mass_kg,
+            1000.0 * (sol.nlp.objective - sol.objective / 1000.0),
             s.structure.unwrap().as_str(),
             100.0 * s.max_path_violation_fraction,
             s.iterations,
@@ -395,19 +399,21 @@ fn rtls_perturbed_guesses_agree_after_refinement() {
         }
         masses.push(m);
     }
-    for (k, m) in masses.iter().enumerate() {
-        assert!(
-            (m - m_ref).abs() < 0.2,
-            "perturbation {k}: {m} vs {m_ref} kg"
-        );
-    }
+    masses.push(m_ref);
+    let lo = masses.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = masses.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    println!(
+        "six landing masses {lo:.4} … {hi:.4} kg: spread {:.4} kg",
+        hi - lo
+    );
+    assert!(hi - lo < 0.1, "spread {} kg: {masses:?}", hi - lo);
 }
 
 /// Doubling the segments of the reported (refined) RTLS nominal optimum: every segment of its
 /// mesh split in two, solved from the optimum interpolated onto the doubled mesh; the landing
-/// mass changes by less than 0.5 kg (issue #5). Measured (session 8: the optimum without an
-/// entry burn): 84 → 168 segments, 1577.6588 → 1577.6183 kg (−0.041 kg, 76 iterations);
-/// session 7 (with its 1 s entry burn): 96 → 192 segments, +0.0035 kg. (From the guidance law,
+/// mass changes by less than 0.5 kg (issue #5). Measured (session 10: the optimum without an
+/// entry burn): 91 → 182 segments, 1577.6104 → 1577.6071 kg (−0.0033 kg, 35 iterations);
+/// session 8 (the burn dropped without continuation): 84 → 168 segments, −0.041 kg; session 7 (with its 1 s entry burn): 96 → 192 segments, +0.0035 kg. (From the guidance law,
 /// cold, the 24/48-segment problem reaches its iteration limit: a cold solve on a fine mesh is
 /// not how a mesh study is run, and not how `mecomap` solves.)
 #[test]
@@ -473,24 +479,26 @@ fn doubled_mesh_landing_mass(
 ///
 /// * Polished by the active-set Sℓ1QP on the same mesh (no barrier term, complementarity
 ///   exact), the landing mass moves by less than 0.05 kg: the interior point's barrier gap at
-///   `kkt_tolerance` 1e-6 (final μ = 1e-7). Measured (session 9): +0.0152 kg (1577.6588 →
-///   1577.6740 kg), the same as an interior-point re-solve at tolerance 1e-9 (1577.6740 kg).
+///   `kkt_tolerance` 1e-6 (final μ = 1e-7). Measured (session 10): +0.0165 kg (1577.6104 →
+///   1577.6269 kg); session 9 (the optimum before the entry-burn continuation): +0.0152 kg,
+///   the same as an interior-point re-solve at tolerance 1e-9.
 /// * Re-solved warm by the interior point (μ₀ = 1e-4, as a refinement pass) it may move to a
-///   neighbouring KKT point. Measured from the six results of
-///   [`rtls_perturbed_guesses_agree_after_refinement`]: two of six stay (1577.6588, 1577.7955
-///   kg), two move to 1577.7709 kg and two to 1578.5353 kg, all feasible on the re-propagated
-///   trajectory; the last differ mainly in where the prescribed-attitude ballistic arc hands
-///   over to the free-attitude aerodynamic coast (at 104.4 km instead of 95.8 km altitude,
-///   where the attitude has no effect: a direction in which only the discretisation decides).
-///   Holding that hand-over time fixed at ±1 s steps around the optimum and re-solving gives
-///   landing masses that rise and fall by up to 0.3 kg from one step to the next; fixing it
-///   instead by an event at the end of the ballistic arc (‖r‖ = r_pad + h, h = 90 or 100 km,
-///   warm from five of the six results, refined) does not remove the spread either (1574.6 …
-///   1577.4 kg, lower than free, three of five failing at 100 km). With the
-///   attitude regulariser raised tenfold (1e-2) the five perturbations of the pipeline spread
-///   over 1.86 kg (1577.44 … 1579.30 kg). The RTLS landing masses mecomap reports are thus local
-///   optima, not certified global ones, at the level of about 1–2 kg (0.2–0.5 % of the
-///   ≈ 420 kg of propellant).
+///   neighbouring KKT point: measured (session 10) 1578.5752 kg (+0.96 kg) on the same mesh;
+///   refined further from there (three passes, 91 → 108 segments), 1579.6423 kg (+2.03 kg,
+///   every re-propagated limit met). That point burns 0.08 s less in the boost-back (2.2 kg)
+///   and hands over from the prescribed-attitude ballistic arc to the free-attitude
+///   aerodynamic coast at 125.5 km instead of 106.5 km altitude, where the attitude has
+///   practically no effect — a direction in which the discretisation decides (the
+///   aerodynamic coast's mesh stretches with it). The same warm re-solve from two of the
+///   perturbed pipeline results (both 1577.6585 kg) moved them by only +0.007 and +0.017 kg.
+///   Session 9, from the results before the continuation: 1577.7709 and 1578.5353 kg; holding
+///   that hand-over time fixed at ±1 s steps around the optimum and re-solving gave landing
+///   masses that rise and fall by up to 0.3 kg from one step to the next; fixing it instead
+///   by an event at the end of the ballistic arc (‖r‖ = r_pad + h, h = 90 or 100 km) did not
+///   remove the spread either (1574.6 … 1577.4 kg, three of five failing at 100 km); with the
+///   attitude regulariser raised tenfold (1e-2) the perturbations spread over 1.86 kg. The
+///   RTLS landing masses mecomap reports are thus reproducible local optima, not certified
+///   global ones, at the level of about 2 kg (0.5 % of the ≈ 420 kg of propellant).
 ///
 /// Asserted: the polish within 0.05 kg; every warm re-solve optimal and feasible, and none
 /// more than 4 kg (≈ 1 % of the propellant) heavier than the reported optimum.

@@ -176,6 +176,11 @@ pub struct RecoveryOptions {
     /// the SQP's elastic subproblems cope with inconsistent linearisations: after 10 SQP
     /// iterations the interior-point method converged ([`super::refine`]).
     pub refine_sqp_iterations: usize,
+    /// Minimum entry-burn durations, s, through which a with-entry-burn optimum whose burn
+    /// lasts its minimum is continued (solved warm at each, in order) before the burn is
+    /// dropped ([`entry_burn_dropped`]); empty (the DRL default): dropped at once. RTLS:
+    /// 0.3, 0.1, 0.03 s ([`RecoveryOptions::rtls_from_config`]).
+    pub entry_burn_shrink_s: Vec<f64>,
 }
 
 /// The DRL options (the same type as every recovery problem's).
@@ -227,6 +232,7 @@ impl RecoveryOptions {
             mesh_refinements: cfg.solver.mesh_refinements as usize,
             refine_violation_fraction: cfg.solver.refine_violation_fraction,
             refine_sqp_iterations: 10,
+            entry_burn_shrink_s: Vec::new(),
         }
     }
 }
@@ -248,6 +254,10 @@ impl RecoveryOptions {
     ///   lift up ([`GuidanceSettings::glide_aoa_deg`]), as the optimum does (it roughly
     ///   doubles the coast and nearly removes the entry burn), instead of falling base-first:
     ///   386 instead of 588 iterations on the nominal case.
+    /// - `entry_burn_shrink_s = [0.3, 0.1, 0.03]`: a with-entry-burn optimum whose 1 s burn is
+    ///   at its minimum is continued to a 0.03 s burn before the burn is dropped (the RTLS
+    ///   optimum has none on 119 of the 123 paper samples): dropping 1 s at once made the
+    ///   result depend on the last digits of the optimum (see [`entry_burn_dropped`]).
     pub fn rtls_from_config(cfg: &Config) -> Self {
         let mut o = Self {
             aoa_margin_deg: 0.1,
@@ -256,6 +266,7 @@ impl RecoveryOptions {
             interior_path_points: false,
             interior_path_aoa: false,
             guess_barrier_small: false,
+            entry_burn_shrink_s: vec![0.3, 0.1, 0.03],
             ..Self::from_config(cfg)
         };
         o.guidance.glide_aoa_deg = (cfg.constraints.max_aoa_rtls_deg - 0.5).max(0.0);
@@ -1060,15 +1071,28 @@ const AT_MINIMUM_REL: f64 = 1e-3;
 /// this step), 104 of the 105 RTLS samples that kept an entry burn had it at its 1 s minimum;
 /// 5 of 237 DRL.
 ///
-/// The guess is the optimum's own trajectory with the entry burn merged into the following
-/// coast ([`merge_entry_burn`]: continuous in time and state, only the burn's thrust missing),
-/// on the optimum's (refined) meshes; the solve is the refinement passes' (
-/// [`RecoveryOptions::refine_sqp_iterations`] Sℓ1QP iterations, then the interior point warm,
-/// [`SqpSettings::warm_start`]), then refined like any other ([`super::refine`]). Measured on
-/// the six RTLS nominal solves of `recovery_checks::rtls_perturbed_guesses_agree_after_refinement`:
-/// the burn's phase simply removed (a 1 s gap in the guess) and the interior point alone
-/// converged from 4 of the 6 optima, "locally infeasible" from the other 2; merged and with the
-/// SQP lead, from all 6. The result replaces the kept one only when it is better by
+/// With [`RecoveryOptions::entry_burn_shrink_s`] (RTLS: 0.3, 0.1, 0.03 s) the optimum is first
+/// continued to shorter burns: the same problem with the burn's minimum duration lowered to
+/// each value in turn, solved warm from the last (interior point, [`SqpSettings::warm_start`];
+/// the continuation stops at the first solve that does not end `optimal`). The guess is then
+/// the (shrunk) optimum's own trajectory with the entry burn merged into the following coast
+/// ([`merge_entry_burn`]: continuous in time and state, only the burn's thrust missing — 0.03 s
+/// of it instead of 1 s), on the optimum's (refined) meshes; the solve is the interior point
+/// warm, and when that does not end `optimal` (or without a continuation) the refinement
+/// passes' ([`RecoveryOptions::refine_sqp_iterations`] Sℓ1QP iterations, then the interior point
+/// warm); then refined like any other ([`super::refine`]).
+///
+/// Why the continuation (measured on the six RTLS nominal solves of
+/// `recovery_checks::rtls_perturbed_guesses_agree_after_refinement`, session 10): the six reach
+/// the same with-entry-burn optimum (1571.4694 kg, to 1e-4 kg), but dropping its 1 s burn at
+/// once and solving from there (Sℓ1QP lead, then the interior point) is sensitive to the last
+/// digits of that optimum: the six ended at 1577.6588, 1577.6600 (×2), 1577.7955 and
+/// 1577.7850 kg (×2), 0.137 kg apart, on the same mesh — different KKT points, the path from
+/// a start 30 m/s off the dynamics deciding. Continued to 0.03 s first, the six end at
+/// 1577.6032 … 1577.6585 kg (0.055 kg apart; about 5 s more per solve). (Before the session-8
+/// SQP lead: the burn's phase simply removed, a 1 s gap in the guess, the interior point alone
+/// converged from 4 of the 6 optima, "locally infeasible" from the other 2.) The result
+/// replaces the kept one only when it is better by
 /// [`better_assessed`]. The reverse (an entry burn added to an optimum without one) is not
 /// tried: the with-entry-burn structure's guidance-law solve has not shown the false
 /// infeasibility. Returns the result (if better) and the attempts made (none when the
@@ -1106,7 +1130,29 @@ fn entry_burn_dropped(
     if prob.ocp.phases.len() + 1 != kprob.ocp.phases.len() {
         return (None, attempts);
     }
-    let (guess, coast_mesh) = merge_entry_burn(&ksol.to_guess(), k, &kprob.ocp.phases[k + 1].mesh);
+    // continuation: the burn shrunk through `entry_burn_shrink_s` (each solve warm from the
+    // last, on the same meshes), so that dropping it leaves only a small defect
+    let mut o = opts.clone();
+    o.sqp.warm_start = true;
+    let mut shrunk: Option<(OcpSolution, f64)> = None;
+    let mut shrink_iterations = 0;
+    for &d in &opts.entry_burn_shrink_s {
+        let mut p = kprob.clone();
+        p.ocp.phases[k].duration_lower = d;
+        p.guess = shrunk.as_ref().map_or(ksol, |s| &s.0).to_guess();
+        match solve_with_restarts(&p, &o, 0) {
+            Ok(s) => {
+                shrink_iterations += s.iterations;
+                if s.status != Status::Optimal {
+                    break;
+                }
+                shrunk = Some((s, d));
+            }
+            Err(_) => break,
+        }
+    }
+    let from = shrunk.as_ref().map_or(ksol, |s| &s.0);
+    let (guess, coast_mesh) = merge_entry_burn(&from.to_guess(), k, &kprob.ocp.phases[k + 1].mesh);
     prob.guess = guess;
     for (i, ph) in prob.ocp.phases.iter_mut().enumerate() {
         ph.mesh = match i.cmp(&k) {
@@ -1115,15 +1161,41 @@ fn entry_burn_dropped(
             std::cmp::Ordering::Greater => kprob.ocp.phases[i + 1].mesh.clone(),
         };
     }
-    let what = format!(
-        "from the {} optimum (entry burn at its {:.2} s minimum)",
-        kprob.structure.as_str(),
-        opts.entry_burn_min_s
-    );
-    let mut o = opts.clone();
-    o.sqp.warm_start = true;
-    let sol = match solve_with_restarts(&prob, &o, opts.refine_sqp_iterations) {
-        Ok(s) => s,
+    let what = match &shrunk {
+        Some((_, d)) => format!(
+            "from the {} optimum (entry burn at its {:.2} s minimum, shrunk to {d:.2} s)",
+            kprob.structure.as_str(),
+            opts.entry_burn_min_s
+        ),
+        None => format!(
+            "from the {} optimum (entry burn at its {:.2} s minimum)",
+            kprob.structure.as_str(),
+            opts.entry_burn_min_s
+        ),
+    };
+    // from a shrunk burn the interior point alone, otherwise (or when that fails) after the
+    // refinement passes' Sℓ1QP lead
+    let mut extra_iterations = shrink_iterations;
+    let direct = match &shrunk {
+        Some(_) => match solve_with_restarts(&prob, &o, 0) {
+            Ok(s) if s.status == Status::Optimal => Some(s),
+            Ok(s) => {
+                extra_iterations += s.iterations;
+                None
+            }
+            Err(_) => None,
+        },
+        None => None,
+    };
+    let solved = match direct {
+        Some(s) => Ok(s),
+        None => solve_with_restarts(&prob, &o, opts.refine_sqp_iterations),
+    };
+    let sol = match solved {
+        Ok(mut s) => {
+            s.iterations += extra_iterations;
+            s
+        }
         Err(e) => {
             attempts.push(Attempt::failed(prob.structure, t0, format!("{what}: {e}")));
             return (None, attempts);
