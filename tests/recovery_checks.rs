@@ -15,7 +15,9 @@
 //! * The reported RTLS optimum is a converged KKT point (an active-set polish moves it by
 //!   0.017 kg), one of several: warm re-solves reach others up to 2 kg heavier, a tenfold
 //!   attitude regulariser spread the perturbations over 1.9 kg (see
-//!   `rtls_reported_optimum_is_a_converged_kkt_point`).
+//!   `rtls_reported_optimum_is_a_converged_kkt_point`); propagated from MECO in one chained
+//!   pass, the 2 kg heavier neighbour lands as accurately as the reported optimum (57 vs 62 m,
+//!   0.35 vs 0.40 m/s): a better physical local optimum (`rtls_heavier_neighbour_is_physically_valid`).
 //! * The problem is symmetric about the polar axis: shifting the MECO longitude by 40° leaves
 //!   the landing mass unchanged (0.05 kg: solver tolerance) and shifts the landing longitude
 //!   by 40° and keeps the landing latitude (both within 5e-3°, about 550 m: the landing point
@@ -489,7 +491,9 @@ fn doubled_mesh_landing_mass(
 ///   and hands over from the prescribed-attitude ballistic arc to the free-attitude
 ///   aerodynamic coast at 125.5 km instead of 106.5 km altitude, where the attitude has
 ///   practically no effect — a direction in which the discretisation decides (the
-///   aerodynamic coast's mesh stretches with it). The same warm re-solve from two of the
+///   aerodynamic coast's mesh stretches with it); propagated from MECO in one pass it lands
+///   as accurately as the reported optimum ([`rtls_heavier_neighbour_is_physically_valid`]):
+///   a better local optimum, not an artefact of the transcription. The same warm re-solve from two of the
 ///   perturbed pipeline results (both 1577.6585 kg) moved them by only +0.007 and +0.017 kg.
 ///   Session 9, from the results before the continuation: 1577.7709 and 1578.5353 kg; holding
 ///   that hand-over time fixed at ±1 s steps around the optimum and re-solving gave landing
@@ -553,5 +557,83 @@ fn rtls_reported_optimum_is_a_converged_kkt_point() {
         }
         best = t;
         kept = kt.unwrap();
+    }
+}
+
+/// Propagates `sol` from its MECO state through all its phases in one pass (each phase from
+/// the propagated end of the last, not from its collocated nodes as the verification does),
+/// under the interpolated controls (as [`mecomap::verify`] interpolates them), with adaptive
+/// Dormand–Prince (rtol 1e-10); prints the miss against the collocated final state of every
+/// phase and returns the touchdown miss (position m, velocity m/s).
+fn chained_propagation_miss(
+    prob: &mecomap::recovery::RecoveryProblem,
+    sol: &mecomap::ocp::OcpSolution,
+) -> (f64, f64) {
+    use mecomap::integrators::dopri45::{Dopri45, Dopri45Settings};
+    use mecomap::integrators::FnSystem;
+    let mut st = Dopri45Settings::with_tolerances(1e-10, 1.0);
+    st.max_steps = 1_000_000;
+    let solver = Dopri45::new(st).unwrap();
+    let mut x = sol.phases[0].states[0].clone();
+    let mut miss = (f64::NAN, f64::NAN);
+    for (rp, ps) in prob.phases.iter().zip(&sol.phases) {
+        let sys = FnSystem::new(7, |t: f64, x: &[f64], dx: &mut [f64]| {
+            match rp.evaluate(x, &ps.control_at(t)) {
+                Ok(e) => {
+                    for i in 0..7 {
+                        dx[i] = e.f[i].re;
+                    }
+                }
+                Err(_) => dx.fill(f64::NAN),
+            }
+        });
+        let (t0, t1) = (ps.times[0], *ps.times.last().unwrap());
+        let prop = solver.integrate(&sys, t0, &x, t1).unwrap();
+        assert!(prop.status.is_success(), "{}: {:?}", ps.name, prop.status);
+        let mut xe = vec![0.0; 7];
+        prop.eval_into(t1, &mut xe).unwrap();
+        let xn = ps.states.last().unwrap();
+        let dist = |a: usize| ((a..a + 3).map(|i| (xe[i] - xn[i]).powi(2)).sum::<f64>()).sqrt();
+        miss = (dist(0), dist(3));
+        println!(
+            "   {}: chained-propagation miss {:.2} m, {:.3} m/s, {:+.4} kg",
+            ps.name,
+            miss.0,
+            miss.1,
+            xe[6] - xn[6]
+        );
+        x = xe;
+    }
+    miss
+}
+
+/// The heavier neighbour of the reported RTLS nominal optimum is a physically valid trajectory,
+/// not an artefact of the transcription: the reported optimum re-solved warm and refined
+/// (as in [`rtls_reported_optimum_is_a_converged_kkt_point`]) and both propagated from MECO in
+/// one chained pass ([`chained_propagation_miss`]). Measured (session 10): reported
+/// 1577.6104 kg, touchdown miss 62 m and 0.40 m/s; the neighbour 1579.6423 kg, 57 m and
+/// 0.35 m/s — the same accuracy (0.4 m/s is ≈ 0.2 kg of propellant), so the 2 kg between them
+/// is a better local optimum of the physical problem that the pipeline does not reach.
+/// Asserted: both misses below 200 m and 1 m/s; the neighbour feasible and not lighter.
+#[test]
+#[ignore = "expensive: a refined RTLS solve and a warm, refined re-solve"]
+fn rtls_heavier_neighbour_is_physically_valid() {
+    use mecomap::recovery::common::{solve_problem, solve_problems};
+    let (cfg, dynm, o, probs) = rtls_nominal_problems();
+    let (s, kept) = solve_problems(&cfg, &dynm, Strategy::Rtls, &o, &probs);
+    assert!(s.feasible, "{}", s.message);
+    let mut kept = kept.unwrap();
+    println!("reported: {:.4} kg", s.landing_mass_kg);
+    let a = chained_propagation_miss(&kept, s.solution.as_ref().unwrap());
+    kept.guess = s.solution.as_ref().unwrap().to_guess();
+    let mut od = o.clone();
+    od.sqp.warm_start = true;
+    let (t, kt) = solve_problem(&cfg, &dynm, Strategy::Rtls, &od, &kept);
+    assert!(t.feasible, "{}", t.message);
+    println!("warm re-solve, refined: {:.4} kg", t.landing_mass_kg);
+    let b = chained_propagation_miss(&kt.unwrap(), t.solution.as_ref().unwrap());
+    assert!(t.landing_mass_kg >= s.landing_mass_kg - 0.05);
+    for (dr, dv) in [a, b] {
+        assert!(dr < 200.0 && dv < 1.0, "touchdown miss {dr} m, {dv} m/s");
     }
 }
