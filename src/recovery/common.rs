@@ -1078,9 +1078,13 @@ const AT_MINIMUM_REL: f64 = 1e-3;
 /// the (shrunk) optimum's own trajectory with the entry burn merged into the following coast
 /// ([`merge_entry_burn`]: continuous in time and state, only the burn's thrust missing — 0.03 s
 /// of it instead of 1 s), on the optimum's (refined) meshes; the solve is the interior point
-/// warm, and when that does not end `optimal` (or without a continuation) the refinement
-/// passes' ([`RecoveryOptions::refine_sqp_iterations`] Sℓ1QP iterations, then the interior point
-/// warm); then refined like any other ([`super::refine`]).
+/// warm. When that does not end `optimal` (or without a continuation), the original optimum's
+/// 1 s burn is merged instead and solved as the refinement passes are
+/// ([`RecoveryOptions::refine_sqp_iterations`] Sℓ1QP iterations, then the interior point
+/// warm). Either result is then refined like any other ([`super::refine`]). (Measured on the
+/// session-10 paper study: without that fallback, sample 73's continuation stopped at 0.3 s and
+/// its solve without the burn reached the iteration limit, so it kept a 1 s burn 10.8 kg
+/// lighter than the result of the burn dropped at once.)
 ///
 /// Why the continuation (measured on the six RTLS nominal solves of
 /// `recovery_checks::rtls_perturbed_guesses_agree_after_refinement`, session 10): the six reach
@@ -1124,7 +1128,7 @@ fn entry_burn_dropped(
         return (None, attempts);
     }
     let t0 = Instant::now();
-    let Ok(mut prob) = build(Structure::WithoutEntryBurn) else {
+    let Ok(prob) = build(Structure::WithoutEntryBurn) else {
         return (None, attempts);
     };
     if prob.ocp.phases.len() + 1 != kprob.ocp.phases.len() {
@@ -1151,50 +1155,59 @@ fn entry_burn_dropped(
             Err(_) => break,
         }
     }
-    let from = shrunk.as_ref().map_or(ksol, |s| &s.0);
-    let (guess, coast_mesh) = merge_entry_burn(&from.to_guess(), k, &kprob.ocp.phases[k + 1].mesh);
-    prob.guess = guess;
-    for (i, ph) in prob.ocp.phases.iter_mut().enumerate() {
-        ph.mesh = match i.cmp(&k) {
-            std::cmp::Ordering::Less => kprob.ocp.phases[i].mesh.clone(),
-            std::cmp::Ordering::Equal => coast_mesh.clone(),
-            std::cmp::Ordering::Greater => kprob.ocp.phases[i + 1].mesh.clone(),
-        };
-    }
-    let what = match &shrunk {
-        Some((_, d)) => format!(
-            "from the {} optimum (entry burn at its {:.2} s minimum, shrunk to {d:.2} s)",
-            kprob.structure.as_str(),
-            opts.entry_burn_min_s
-        ),
-        None => format!(
-            "from the {} optimum (entry burn at its {:.2} s minimum)",
-            kprob.structure.as_str(),
-            opts.entry_burn_min_s
-        ),
+    // the structure without, its guess the optimum `from` with the burn merged into the coast
+    let merged = |from: &OcpSolution| {
+        let mut p = prob.clone();
+        let (guess, coast_mesh) =
+            merge_entry_burn(&from.to_guess(), k, &kprob.ocp.phases[k + 1].mesh);
+        p.guess = guess;
+        for (i, ph) in p.ocp.phases.iter_mut().enumerate() {
+            ph.mesh = match i.cmp(&k) {
+                std::cmp::Ordering::Less => kprob.ocp.phases[i].mesh.clone(),
+                std::cmp::Ordering::Equal => coast_mesh.clone(),
+                std::cmp::Ordering::Greater => kprob.ocp.phases[i + 1].mesh.clone(),
+            };
+        }
+        p
     };
-    // from a shrunk burn the interior point alone, otherwise (or when that fails) after the
-    // refinement passes' Sℓ1QP lead
+    let mut what = format!(
+        "from the {} optimum (entry burn at its {:.2} s minimum)",
+        kprob.structure.as_str(),
+        opts.entry_burn_min_s
+    );
+    // from the shrunk burn the interior point alone; when there is none or that fails, the
+    // burn dropped at once and the refinement passes' Sℓ1QP lead first
     let mut extra_iterations = shrink_iterations;
-    let direct = match &shrunk {
-        Some(_) => match solve_with_restarts(&prob, &o, 0) {
-            Ok(s) if s.status == Status::Optimal => Some(s),
-            Ok(s) => {
-                extra_iterations += s.iterations;
-                None
+    let mut solved = None;
+    if let Some((from, d)) = &shrunk {
+        let p = merged(from);
+        match solve_with_restarts(&p, &o, 0) {
+            Ok(r) if r.status == Status::Optimal => {
+                what = format!(
+                    "from the {} optimum (entry burn at its {:.2} s minimum, shrunk to {d:.2} s)",
+                    kprob.structure.as_str(),
+                    opts.entry_burn_min_s
+                );
+                solved = Some((p, r));
             }
-            Err(_) => None,
-        },
-        None => None,
+            Ok(r) => extra_iterations += r.iterations,
+            Err(_) => {}
+        }
+    }
+    if solved.is_none() && !opts.entry_burn_shrink_s.is_empty() {
+        what = format!("{what}, dropped at once (the continuation did not converge)");
+    }
+    let solved = match solved {
+        Some(pr) => Ok(pr),
+        None => {
+            let p = merged(ksol);
+            solve_with_restarts(&p, &o, opts.refine_sqp_iterations).map(|r| (p, r))
+        }
     };
-    let solved = match direct {
-        Some(s) => Ok(s),
-        None => solve_with_restarts(&prob, &o, opts.refine_sqp_iterations),
-    };
-    let sol = match solved {
-        Ok(mut s) => {
+    let (prob, sol) = match solved {
+        Ok((p, mut s)) => {
             s.iterations += extra_iterations;
-            s
+            (p, s)
         }
         Err(e) => {
             attempts.push(Attempt::failed(prob.structure, t0, format!("{what}: {e}")));
