@@ -1078,13 +1078,15 @@ const AT_MINIMUM_REL: f64 = 1e-3;
 /// the (shrunk) optimum's own trajectory with the entry burn merged into the following coast
 /// ([`merge_entry_burn`]: continuous in time and state, only the burn's thrust missing — 0.03 s
 /// of it instead of 1 s), on the optimum's (refined) meshes; the solve is the interior point
-/// warm. When that does not end `optimal` (or without a continuation), the original optimum's
-/// 1 s burn is merged instead and solved as the refinement passes are
+/// warm, then, when that does not end `optimal`, as the refinement passes are
 /// ([`RecoveryOptions::refine_sqp_iterations`] Sℓ1QP iterations, then the interior point
-/// warm). Either result is then refined like any other ([`super::refine`]). (Measured on the
-/// session-10 paper study: without that fallback, sample 73's continuation stopped at 0.3 s and
-/// its solve without the burn reached the iteration limit, so it kept a 1 s burn 10.8 kg
-/// lighter than the result of the burn dropped at once.)
+/// warm); when neither ends `optimal` (or without a continuation), the original optimum's 1 s
+/// burn is merged instead and solved as the refinement passes are. The result is then refined
+/// like any other ([`super::refine`]). (Measured on the session-10 paper study, each fallback
+/// alone: without the last, sample 73's continuation stopped at 0.3 s, its solve without the
+/// burn reached the iteration limit, and it kept a 1 s burn 10.8 kg lighter than the burn
+/// dropped at once gives; without the middle one, sample 36 kept a 1 s burn 10.8 kg lighter
+/// than the shrunk burn's Sℓ1QP-led solve without it.)
 ///
 /// Why the continuation (measured on the six RTLS nominal solves of
 /// `recovery_checks::rtls_perturbed_guesses_agree_after_refinement`, session 10): the six reach
@@ -1175,23 +1177,28 @@ fn entry_burn_dropped(
         kprob.structure.as_str(),
         opts.entry_burn_min_s
     );
-    // from the shrunk burn the interior point alone; when there is none or that fails, the
-    // burn dropped at once and the refinement passes' Sℓ1QP lead first
+    // from the shrunk burn the interior point alone, then after the refinement passes' Sℓ1QP
+    // lead; when there is no shrunk burn or neither ends optimal, the burn dropped at once and
+    // the lead first
     let mut extra_iterations = shrink_iterations;
     let mut solved = None;
     if let Some((from, d)) = &shrunk {
         let p = merged(from);
-        match solve_with_restarts(&p, &o, 0) {
-            Ok(r) if r.status == Status::Optimal => {
-                what = format!(
-                    "from the {} optimum (entry burn at its {:.2} s minimum, shrunk to {d:.2} s)",
-                    kprob.structure.as_str(),
-                    opts.entry_burn_min_s
-                );
-                solved = Some((p, r));
+        for lead in [0, opts.refine_sqp_iterations] {
+            match solve_with_restarts(&p, &o, lead) {
+                Ok(r) if r.status == Status::Optimal => {
+                    what = format!(
+                        "from the {} optimum (entry burn at its {:.2} s minimum, shrunk to \
+                         {d:.2} s)",
+                        kprob.structure.as_str(),
+                        opts.entry_burn_min_s
+                    );
+                    solved = Some((p, r));
+                    break;
+                }
+                Ok(r) => extra_iterations += r.iterations,
+                Err(_) => {}
             }
-            Ok(r) => extra_iterations += r.iterations,
-            Err(_) => {}
         }
     }
     if solved.is_none() && !opts.entry_burn_shrink_s.is_empty() {
