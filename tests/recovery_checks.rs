@@ -580,8 +580,8 @@ fn chained_propagation_miss(
         let sys = FnSystem::new(7, |t: f64, x: &[f64], dx: &mut [f64]| {
             match rp.evaluate(x, &ps.control_at(t)) {
                 Ok(e) => {
-                    for i in 0..7 {
-                        dx[i] = e.f[i].re;
+                    for (d, f) in dx.iter_mut().zip(&e.f) {
+                        *d = f.re;
                     }
                 }
                 Err(_) => dx.fill(f64::NAN),
