@@ -256,7 +256,7 @@ impl RecoveryOptions {
     ///   386 instead of 588 iterations on the nominal case.
     /// - `entry_burn_shrink_s = [0.3, 0.1, 0.03]`: a with-entry-burn optimum whose 1 s burn is
     ///   at its minimum is continued to a 0.03 s burn before the burn is dropped (the RTLS
-    ///   optimum has none on 119 of the 123 paper samples): dropping 1 s at once made the
+    ///   optimum has none on 121 of the 123 paper samples): dropping 1 s at once made the
     ///   result depend on the last digits of the optimum (see [`entry_burn_dropped`]).
     pub fn rtls_from_config(cfg: &Config) -> Self {
         let mut o = Self {
