@@ -116,7 +116,7 @@ fn perturbed_guesses(prob: &mecomap::recovery::RecoveryProblem) -> Vec<mecomap::
 
 /// The nominal DRL optimum attracts its neighbourhood: five random perturbations of the first
 /// guess handed to the NLP ([`perturbed_landing_masses`]) converge to the unperturbed optimum
-/// within 0.1 kg (issue #5).
+/// within 0.1 kg (issue #5). Measured (session 10): all six 1613.7194 kg (|Δ| < 1e-4 kg).
 #[test]
 #[ignore = "expensive: six DRL solves"]
 fn drl_perturbed_guesses_agree() {
@@ -134,7 +134,7 @@ fn drl_perturbed_guesses_agree() {
     let (m_ref, masses) = perturbed_landing_masses(&prob, &o);
     for (k, m) in masses.iter().enumerate() {
         assert!(
-            (m - m_ref).abs() < 0.2,
+            (m - m_ref).abs() < 0.1,
             "perturbation {k}: {m} vs {m_ref} kg"
         );
     }
