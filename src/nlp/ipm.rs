@@ -183,6 +183,9 @@ const DW_INIT: f64 = 1e-4;
 const DW_MIN: f64 = 1e-20;
 const DW_MAX: f64 = 1e40;
 const DC_BAR: f64 = 1e-8;
+/// Iterations with a wrong-inertia δ_w = 0 trial after which that trial is skipped (IPOPT's
+/// `degen_iters_max`).
+const DEGEN_ITERS: usize = 3;
 const NONE: usize = usize::MAX;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -404,7 +407,7 @@ impl Kkt {
     /// Numeric factorisation of base + diag(xdiag, rowdiag), symmetrically equilibrated
     /// (three Ruiz sweeps, S K S with S = diag(1/√max_j |K_ij|); the congruence keeps the
     /// inertia) so that the static pivot order stays stable with barrier terms of 1e15.
-    fn factor(&mut self, xdiag: &[f64], rowdiag: &[f64]) -> Factor {
+    fn factor(&mut self, xdiag: &[f64], rowdiag: &[f64], reuse_scale: bool) -> Factor {
         self.csc.nzval.copy_from_slice(&self.base);
         for i in 0..self.nx {
             self.csc.nzval[self.diag[i]] += xdiag[i];
@@ -416,9 +419,12 @@ impl Kkt {
             return Factor::Singular;
         }
         let a = &self.csc;
-        self.scale.iter_mut().for_each(|v| *v = 1.0);
+        let sweeps = if reuse_scale { 0 } else { 3 };
+        if !reuse_scale {
+            self.scale.iter_mut().for_each(|v| *v = 1.0);
+        }
         let mut rmax = vec![0.0f64; self.dim];
-        for _ in 0..3 {
+        for _ in 0..sweeps {
             rmax.iter_mut().for_each(|v| *v = 0.0);
             for c in 0..self.dim {
                 for k in a.colptr[c]..a.colptr[c + 1] {
@@ -572,6 +578,8 @@ struct Solver<'a, P: Nlp + ?Sized> {
     mu: f64,
     filter: Vec<(f64, f64)>,
     dw_last: f64,
+    /// Consecutive iterations whose δ_w = 0 factorisation had the wrong inertia.
+    wrong_inertia_iters: usize,
     last_residual: f64,
     theta_max: f64,
     theta_min: f64,
@@ -782,7 +790,7 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
         let floor = self.st.constraint_regularisation;
         let mut xdiag = vec![0.0; nx];
         let mut rowdiag = vec![0.0; m];
-        let mut attempt = |kkt: &mut Kkt, dw: f64, dc: f64, stats: &mut SolveStats| {
+        let mut attempt = |kkt: &mut Kkt, dw: f64, dc: f64, reuse: bool, stats: &mut SolveStats| {
             for i in 0..nx {
                 xdiag[i] = sig[i] + dw;
             }
@@ -797,7 +805,7 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
             if dw > 0.0 {
                 stats.penalty_resolves += 1;
             }
-            kkt.factor(&xdiag, &rowdiag)
+            kkt.factor(&xdiag, &rowdiag, reuse)
         };
         // Algorithm IC: too many negative pivots → raise δ_w; too few (rank-deficient
         // constraints) or a zero pivot → raise δ_c
@@ -808,11 +816,20 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
             (self.dw_last / 3.0).max(DW_MIN)
         }
         .max(dw_min);
-        let mut dw = dw_min;
+        // IPOPT's degenerate-Hessian heuristic: after DEGEN_ITERS consecutive iterations whose
+        // δ_w = 0 trial had the wrong inertia, that trial is skipped (one factorisation less
+        // per iteration on the recovery problems, whose Lagrangian Hessian is indefinite at
+        // nearly every iterate)
+        let skip_zero = self.wrong_inertia_iters >= DEGEN_ITERS && self.dw_last > 0.0;
+        let mut dw = if skip_zero { dw_start } else { dw_min };
+        let mut first_wrong = false;
+        let mut tries = 0usize;
         let mut dc = 0.0;
         let mut result = None;
         for _ in 0..80 {
-            match attempt(&mut self.kkt, dw, dc, &mut self.stats) {
+            let f = attempt(&mut self.kkt, dw, dc, tries > 0, &mut self.stats);
+            tries += 1;
+            match f {
                 Factor::Done(p) if p == nx => {
                     if dw > 0.0 {
                         self.dw_last = dw;
@@ -825,6 +842,9 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
                 }
                 Factor::Singular if dc == 0.0 => dc = dc_sing,
                 _ => {
+                    if tries == 1 && !skip_zero {
+                        first_wrong = true;
+                    }
                     dw = if dw == 0.0 {
                         dw_start
                     } else {
@@ -835,6 +855,13 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
                     }
                 }
             }
+        }
+        if !skip_zero {
+            self.wrong_inertia_iters = if first_wrong {
+                self.wrong_inertia_iters + 1
+            } else {
+                0
+            };
         }
         self.t_lin += tl.elapsed().as_secs_f64();
         result
@@ -903,6 +930,39 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
         a
     }
 
+    /// What component `j` of v = (x_free, s) is, for the verbose log.
+    fn describe_v(&self, j: usize) -> String {
+        if j < self.d.nx {
+            self.nlp.describe_variable(self.d.free[j])
+        } else {
+            format!(
+                "slack of {}",
+                self.nlp
+                    .describe_constraint(self.d.slack_row[j - self.d.nx])
+            )
+        }
+    }
+
+    /// The component of v that limits the fraction-to-boundary step of dv (None: α = 1).
+    fn blocking(&self, v: &[f64], dv: &[f64], tau: f64) -> Option<usize> {
+        let mut a: f64 = 1.0;
+        let mut at = None;
+        for j in 0..self.d.nv {
+            let aj = if dv[j] < 0.0 && self.d.has_lo(j) {
+                -tau * (v[j] - self.d.lo[j]) / dv[j]
+            } else if dv[j] > 0.0 && self.d.has_hi(j) {
+                tau * (self.d.hi[j] - v[j]) / dv[j]
+            } else {
+                continue;
+            };
+            if aj < a {
+                a = aj;
+                at = Some(j);
+            }
+        }
+        at
+    }
+
     /// The bound-multiplier safeguard (16).
     fn safeguard_z(&mut self) {
         // slack move (IPOPT §3.5 of the implementation paper): a distance to a bound at the
@@ -957,7 +1017,7 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
             })
             .collect();
         self.stats.qp_solves += 1;
-        let ok = matches!(self.kkt.factor(&xdiag, &rowdiag), Factor::Done(_));
+        let ok = matches!(self.kkt.factor(&xdiag, &rowdiag, false), Factor::Done(_));
         self.t_lin += tl.elapsed().as_secs_f64();
         if !ok {
             self.lam.iter_mut().for_each(|v| *v = 0.0);
@@ -1137,7 +1197,7 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
                     })
                     .collect();
                 self.stats.qp_solves += 1;
-                let fr = self.kkt.factor(&xdiag, &rowdiag);
+                let fr = self.kkt.factor(&xdiag, &rowdiag, false);
                 self.t_lin += tl.elapsed().as_secs_f64();
                 if fr == Factor::Singular {
                     rho *= 10.0;
@@ -1323,6 +1383,7 @@ impl IpmSolver {
             mu: st.mu_init,
             filter: Vec::new(),
             dw_last: 0.0,
+            wrong_inertia_iters: 0,
             last_residual: 0.0,
             theta_max: 0.0,
             theta_min: 0.0,
@@ -1721,6 +1782,19 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
                 self.lam[i] += a * sdir.dl[i];
             }
             let dnorm = inf_norm(&sdir.dv);
+            let why = if st.verbose {
+                let big = (0..nv)
+                    .max_by(|&a, &b| sdir.dv[a].abs().total_cmp(&sdir.dv[b].abs()))
+                    .map(|j| self.describe_v(j))
+                    .unwrap_or_default();
+                let blk = self
+                    .blocking(&self.v, &sdir.dv, tau)
+                    .map(|j| self.describe_v(j))
+                    .unwrap_or_default();
+                format!(" | max |d|: {big} | blocks: {blk}")
+            } else {
+                String::new()
+            };
             self.v = trial.v;
             self.x = trial.x;
             self.f = trial.f;
@@ -1733,7 +1807,7 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
                 let (_, dual) = self.opt_error(self.mu);
                 let cn = inf_norm(&self.cvec(&self.v, &self.g));
                 eprintln!(
-                    "ipm {iter:4} f {:+.8e} inf_pr {cn:.2e} inf_du {dual:.2e} lg(mu) {:5.2} |d| {dnorm:.2e} δw {dw:.1e} δc {dc:.1e} α_pr {a:.2e} α_du {az:.2e} ls {ls}{}",
+                    "ipm {iter:4} f {:+.8e} inf_pr {cn:.2e} inf_du {dual:.2e} lg(mu) {:5.2} |d| {dnorm:.2e} δw {dw:.1e} δc {dc:.1e} α_pr {a:.2e} α_du {az:.2e} ls {ls}{}{why}",
                     self.f,
                     self.mu.log10(),
                     if ftype { " f" } else { " h" }

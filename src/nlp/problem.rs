@@ -104,6 +104,14 @@ pub trait Nlp {
     fn soc_constraints(&self) -> Vec<SocConstraint> {
         Vec::new()
     }
+    /// What variable `j` is, for diagnostics. Default: `x[j]`.
+    fn describe_variable(&self, j: usize) -> String {
+        format!("x[{j}]")
+    }
+    /// What constraint row `i` is, for diagnostics. Default: `g[i]`.
+    fn describe_constraint(&self, i: usize) -> String {
+        format!("g[{i}]")
+    }
     /// Objective value f(x).
     fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError>;
     /// Constraint values g(x) (length m).

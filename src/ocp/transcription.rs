@@ -852,6 +852,26 @@ impl<'a> Transcription<'a> {
         }
     }
 
+    /// What variable `j` is (phase, point, state / control component or duration), for
+    /// diagnostics.
+    pub fn describe_var(&self, j: usize) -> String {
+        for (p, l) in self.layout.iter().enumerate() {
+            let ph = &self.ocp.phases[p].name;
+            if j == l.t_var {
+                return format!("phase {p} ({ph}) duration");
+            }
+            if j >= l.off && j < l.off + l.npts * l.nv {
+                let (pt, q) = ((j - l.off) / l.nv, (j - l.off) % l.nv);
+                return if q < l.nx {
+                    format!("phase {p} ({ph}) point {pt}: state {q}")
+                } else {
+                    format!("phase {p} ({ph}) point {pt}: control {}", q - l.nx)
+                };
+            }
+        }
+        format!("variable {j}")
+    }
+
     /// What constraint row `row` is (phase, segment or point, kind, component), for
     /// diagnostics.
     pub fn describe_row(&self, row: usize) -> String {
@@ -1123,6 +1143,12 @@ fn symmetrise(m: &mut [f64], k: usize) {
 }
 
 impl Nlp for Transcription<'_> {
+    fn describe_variable(&self, j: usize) -> String {
+        self.describe_var(j)
+    }
+    fn describe_constraint(&self, i: usize) -> String {
+        self.describe_row(i)
+    }
     fn num_variables(&self) -> usize {
         self.n
     }
