@@ -350,7 +350,7 @@ fn drl_margin_is_continuous_across_the_budget_boundary() {
 #[test]
 #[ignore = "expensive: six refined RTLS solves"]
 fn rtls_perturbed_guesses_agree_after_refinement() {
-    use mecomap::recovery::common::solve_problems;
+    use mecomap::recovery::pipeline::solve_problems;
     let (cfg, dynm, o, probs) = rtls_nominal_problems();
     let solve = |p: &[mecomap::recovery::RecoveryProblem]| {
         let (s, kept) = solve_problems(&cfg, &dynm, Strategy::Rtls, &o, p);
@@ -421,7 +421,7 @@ fn rtls_perturbed_guesses_agree_after_refinement() {
 #[test]
 #[ignore = "expensive: refined RTLS solve, then its doubled mesh"]
 fn rtls_segment_doubling_of_the_refined_optimum() {
-    use mecomap::recovery::common::solve_problems;
+    use mecomap::recovery::pipeline::solve_problems;
     let (cfg, dynm, o, probs) = rtls_nominal_problems();
     let (s, kept) = solve_problems(&cfg, &dynm, Strategy::Rtls, &o, &probs);
     assert!(s.feasible, "{}", s.message);
@@ -443,7 +443,7 @@ fn doubled_mesh_landing_mass(
     s: &mecomap::recovery::RecoverySolution,
     kept: &mecomap::recovery::RecoveryProblem,
 ) -> f64 {
-    use mecomap::recovery::common::solve_problem;
+    use mecomap::recovery::pipeline::solve_problem;
     use mecomap::recovery::refine::guess_on_meshes;
     let meshes: Vec<Vec<f64>> = kept
         .ocp
@@ -509,7 +509,7 @@ fn doubled_mesh_landing_mass(
 #[test]
 #[ignore = "expensive: a refined RTLS solve, its polish and warm re-solves"]
 fn rtls_reported_optimum_is_a_converged_kkt_point() {
-    use mecomap::recovery::common::{solve_problem, solve_problems};
+    use mecomap::recovery::pipeline::{solve_problem, solve_problems};
     let (cfg, dynm, o, probs) = rtls_nominal_problems();
     let (s, kept) = solve_problems(&cfg, &dynm, Strategy::Rtls, &o, &probs);
     assert!(s.feasible, "{}", s.message);
@@ -618,7 +618,7 @@ fn chained_propagation_miss(
 #[test]
 #[ignore = "expensive: a refined RTLS solve and a warm, refined re-solve"]
 fn rtls_heavier_neighbour_is_physically_valid() {
-    use mecomap::recovery::common::{solve_problem, solve_problems};
+    use mecomap::recovery::pipeline::{solve_problem, solve_problems};
     let (cfg, dynm, o, probs) = rtls_nominal_problems();
     let (s, kept) = solve_problems(&cfg, &dynm, Strategy::Rtls, &o, &probs);
     assert!(s.feasible, "{}", s.message);

@@ -460,13 +460,13 @@ fn merge_cmd(dirs: &[std::path::PathBuf], out: &Path) -> Result<()> {
 /// parameters of the study's seeded Latin hypercube ([`crate::study::solve::multistart_options`];
 /// `mecomap solve` has no solved neighbours to warm-start from). Stops at the first feasible
 /// or margin-computed result; keeps the best of all
-/// ([`crate::recovery::common::better_result`]), with every attempt listed and the iterations
+/// ([`crate::recovery::solution::better_result`]), with every attempt listed and the iterations
 /// and times added up. Returns it with the number of multistart attempts run.
 fn solve_with_multistart(
     cfg: &Config,
     inputs: &MecoInputs,
 ) -> Result<(crate::recovery::RecoverySolution, usize)> {
-    use crate::recovery::common::better_result;
+    use crate::recovery::solution::better_result;
     let mut best = crate::recovery::solve_recovery(cfg, inputs)?;
     let settled =
         |s: &crate::recovery::RecoverySolution| s.feasible || s.min_meco_mass_kg.is_finite();

@@ -44,13 +44,15 @@ use crate::dynamics::{RecoveryDynamics, NX};
 use crate::meco::MecoInputs;
 use crate::ocp::OcpGuess;
 
-use super::common::{assemble, better_result, solve_structures, PhaseSpec};
-pub use super::common::{
-    Attempt, DrlOptions, DrlProblem, PeakLoads, RecoveryError, RecoveryOptions, RecoveryProblem,
-    RecoverySolution, Result, Structure, TouchdownReport,
-};
+pub use super::assess::{PeakLoads, TouchdownReport};
 use super::guess::{propagate_guidance, GuidedTrajectory};
+pub use super::options::{DrlOptions, RecoveryOptions};
 use super::phase::{AttitudeMode, PathLimits, RecoveryPhase};
+use super::pipeline::solve_structures;
+use super::problem::{assemble, PhaseSpec};
+pub use super::problem::{DrlProblem, RecoveryProblem};
+use super::solution::better_result;
+pub use super::solution::{Attempt, RecoveryError, RecoverySolution, Result, Structure};
 
 /// Builds the DRL problem of `structure` from the MECO state `x0` and a guidance trajectory.
 pub fn build_drl(
@@ -123,7 +125,7 @@ fn build_drl_from(
                 guess,
                 names: vec![
                     "ballistic arc",
-                    super::common::ENTRY_BURN_PHASE,
+                    super::problem::ENTRY_BURN_PHASE,
                     "aerodynamic coast",
                     "landing burn",
                 ],

@@ -3,8 +3,13 @@
 //! - [`phase`]: the [`crate::ocp::PhaseDynamics`] adapter over [`crate::dynamics`] with the
 //!   path constraints.
 //! - [`guess`]: first guesses from a guidance law propagated with Dormand–Prince 4(5).
-//! - [`common`]: what the strategies share (options, touchdown event, problem assembly,
-//!   assessment of a solution, structure loop with warm restarts).
+//! - [`options`]: the options of a solve ([`RecoveryOptions`]).
+//! - [`problem`]: the assembly of a transcribable problem from its phases (touchdown event,
+//!   scaling, path rows, objective).
+//! - [`assess`]: a solution in physical units against the SPEC §3 tolerances.
+//! - [`pipeline`]: the solve of one MECO point (structures, restarts, mesh refinement).
+//! - [`margin`]: the minimum-MECO-mass problem (the margin on the infeasible side).
+//! - [`solution`]: the result of a solve ([`RecoverySolution`]) and the errors.
 //! - [`drl`]: the downrange-landing problem and [`drl::solve_drl`].
 //! - [`rtls`]: the return-to-launch-site problem and [`rtls::solve_rtls`]; its boost-back
 //!   first guess is in [`rtls_guess`].
@@ -13,22 +18,27 @@
 //!
 //! [`solve_recovery`] dispatches on the strategy of the MECO inputs.
 
-pub mod common;
+pub mod assess;
 pub mod drl;
 pub mod guess;
+pub mod margin;
+pub mod options;
 pub mod phase;
+pub mod pipeline;
+pub mod problem;
 pub mod refine;
 pub mod rtls;
 pub mod rtls_guess;
+pub mod solution;
 pub mod warm;
 
-pub use common::{
-    Attempt, DrlOptions, PeakLoads, RecoveryError, RecoveryOptions, RecoveryProblem,
-    RecoverySolution, Result, Structure, TouchdownEvent, TouchdownReport,
-};
+pub use assess::{PeakLoads, TouchdownReport};
 pub use drl::{solve_drl, solve_drl_with};
+pub use options::{DrlOptions, RecoveryOptions};
 pub use phase::{AttitudeMode, PathLimits, PathRow, RecoveryPhase};
+pub use problem::{RecoveryProblem, TouchdownEvent};
 pub use rtls::{solve_rtls, solve_rtls_with};
+pub use solution::{Attempt, RecoveryError, RecoverySolution, Result, Structure};
 pub use warm::{solve_recovery_warm, WarmPhase, WarmStart};
 
 use std::sync::Arc;

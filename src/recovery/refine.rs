@@ -59,9 +59,11 @@ use crate::dynamics::RecoveryDynamics;
 use crate::ocp::{OcpGuess, OcpSolution, PhaseGuess};
 use crate::verify::{verify_solution, SegmentVerification, Verification};
 
-use super::common::{
-    assess, solve_with_restarts, Assessment, Attempt, RecoveryOptions, RecoveryProblem,
-};
+use super::assess::{assess, Assessment};
+use super::options::RecoveryOptions;
+use super::pipeline::solve_with_restarts;
+use super::problem::RecoveryProblem;
+use super::solution::Attempt;
 
 /// No phase is refined beyond this many segments.
 pub const MAX_SEGMENTS_PER_PHASE: usize = 200;

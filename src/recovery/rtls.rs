@@ -19,14 +19,14 @@
 //!
 //! The seed imposed the RTLS final state as hard boundary conditions; here the pad position
 //! (`[landing]`, altitude `pad_altitude_m`) is three equality rows of the touchdown event of
-//! [`super::common`], with the vertical 2 m/s touchdown velocity and the 5° attitude cone of
+//! [`super::problem`], with the vertical 2 m/s touchdown velocity and the 5° attitude cone of
 //! the DRL problem. In the ballistic arc the attitude is prescribed, u = −v̂
 //! ([`AttitudeMode::BaseFirst`], so α ≡ 0 there and only q, q̇ and n_x are constrained); in the
 //! other phases the attitude changes between nodes carry the small regulariser
 //! `solver.attitude_regularisation`. Attitude changes between phases are instantaneous
 //! (3-DoF model).
 //!
-//! Scaling as for DRL ([`super::common`]), with positions relative to the pad in units of
+//! Scaling as for DRL ([`super::problem`]), with positions relative to the pad in units of
 //! 10 km. First guess: [`super::rtls_guess`]. The boost-back Δv, ∫ F/m dt over the first
 //! phase, is reported in [`RecoverySolution::boostback_dv_m_s`]. [`solve_rtls`] uses
 //! [`RecoveryOptions::rtls_from_config`] (AoA margin 0.1° inside the table edge, ‖u‖² band,
@@ -39,20 +39,21 @@ use crate::dynamics::{RecoveryDynamics, NX};
 use crate::earth::geodesy::GeoPoint;
 use crate::meco::MecoInputs;
 
-use super::common::{
-    assemble, burn_delta_v_m_s, solve_structures, PhaseSpec, RecoveryError, RecoveryOptions,
-    RecoveryProblem, RecoverySolution, Result, Structure,
-};
+use super::assess::burn_delta_v_m_s;
 use super::drl::GuessSource;
 use super::guess::GuidedTrajectory;
+use super::options::RecoveryOptions;
 use super::phase::{AttitudeMode, PathLimits, RecoveryPhase};
+use super::pipeline::solve_structures;
+use super::problem::{assemble, PhaseSpec, RecoveryProblem};
 use super::rtls_guess::{propagate_rtls_guidance, RtlsGuided};
+use super::solution::{RecoveryError, RecoverySolution, Result, Structure};
 
 /// Phase names of the RTLS problem with an entry burn.
 pub const PHASE_NAMES: [&str; 5] = [
     "boost-back burn",
     "ballistic arc",
-    super::common::ENTRY_BURN_PHASE,
+    super::problem::ENTRY_BURN_PHASE,
     "aerodynamic coast",
     "landing burn",
 ];

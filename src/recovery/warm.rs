@@ -60,10 +60,10 @@ use crate::dynamics::{RecoveryDynamics, NX};
 use crate::meco::MecoInputs;
 use crate::ocp::{OcpGuess, PhaseGuess};
 
-use super::common::{
-    burn_delta_v_m_s, solve_structures, RecoveryError, RecoveryOptions, RecoverySolution, Result,
-    Structure,
-};
+use super::assess::burn_delta_v_m_s;
+use super::options::RecoveryOptions;
+use super::pipeline::solve_structures;
+use super::solution::{RecoveryError, RecoverySolution, Result, Structure};
 
 /// One phase of a [`WarmStart`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -1,0 +1,209 @@
+//! The options of a recovery solve ([`RecoveryOptions`]): the transcription (segments,
+//! interior path points, scaling), the NLP settings, the first-guess guidance law and the mesh
+//! refinement, built from the configuration with the per-strategy choices documented on
+//! [`RecoveryOptions::rtls_from_config`].
+
+use crate::config::{Config, Strategy};
+use crate::nlp::SqpSettings;
+
+use super::guess::GuidanceSettings;
+use super::rtls_guess::BoostbackSettings;
+use super::solution::Structure;
+
+/// Options of a recovery solve (DRL and RTLS).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecoveryOptions {
+    /// Hermite–Simpson segments per phase.
+    pub segments_per_phase: usize,
+    /// SQP settings.
+    pub sqp: SqpSettings,
+    /// Guidance law of the first guess.
+    pub guidance: GuidanceSettings,
+    /// RTLS only: targeting of the boost-back burn of the first guess.
+    pub boostback: BoostbackSettings,
+    /// Structures to solve (the better feasible one is kept).
+    pub structures: Vec<Structure>,
+    /// Minimum entry-burn duration, s.
+    pub entry_burn_min_s: f64,
+    /// Weight of the attitude regulariser.
+    pub attitude_regularisation: f64,
+    /// The solver minimises −m_f / objective_scale_kg (default 1000 kg: an objective of
+    /// order one, like the scaled mass).
+    pub objective_scale_kg: f64,
+    /// Warm restarts from the last iterate after an iteration limit or a numerical failure
+    /// (default 2).
+    pub warm_restarts: usize,
+    /// Solve the minimum-MECO-mass problem when no structure is feasible (SPEC §3, the
+    /// feasibility margin; default true).
+    pub margin_problem: bool,
+    /// RTLS only: scale of the touchdown position rows r_f − r_pad, m (the DRL altitude row
+    /// is scaled by 100 m).
+    pub pad_scale_m: f64,
+    /// The angle-of-attack limit is imposed this much inside `constraints.max_aoa_*_deg`,
+    /// degrees (default 0; RTLS: 0.1°, see [`RecoveryOptions::rtls_from_config`]).
+    pub aoa_margin_deg: f64,
+    /// Bounds of ‖u‖² (default (1, 1)).
+    pub unit_band: (f64, f64),
+    /// Scale of the phase durations, s; 0 (default): each phase's guessed duration, at least
+    /// 10 s.
+    pub duration_scale_s: f64,
+    /// DRL only: impose the load limits in the ballistic arc too (seed 001 Table 1 does not;
+    /// default false). The RTLS ballistic arc always carries them (Table 1).
+    pub loads_in_ballistic_arc: bool,
+    /// Bound the path constraints also at the quarters of every segment, on the interpolants
+    /// ([`crate::ocp::Phase::path_interior_fractions`]): the load peaks fall between the
+    /// collocation points otherwise (DRL nominal: n_x 7.75 g re-propagated against 7.5 g at
+    /// the nodes). Default true.
+    pub interior_path_points: bool,
+    /// Include the angle-of-attack row in the interior points (default true; RTLS false).
+    ///
+    /// RTLS uses neither (`rtls_from_config`): with interior points its with-entry-burn
+    /// structure ended in numerical failure / iteration limits on the nominal case (α is held
+    /// at the edge of the trimmed table there), so its between-node peaks are only measured
+    /// by the re-propagation, not bounded.
+    pub interior_path_aoa: bool,
+    /// Start the interior-point method from the guidance-law guess with its warm-start
+    /// settings (μ₀ = 1e-4, bound pushes 1e-5, [`SqpSettings::warm_start`]) instead of the
+    /// cold ones (μ₀ = 0.1, pushes 1e-2); when no structure then ends feasible nor with a
+    /// computed margin, everything is solved once more cold and the better result kept.
+    /// Default true (DRL); RTLS false.
+    ///
+    /// The DRL problem has several KKT points (e.g. the entry burn at 62 km or at 106 km on
+    /// the nominal case, 1616.6 vs 1556.6 kg). A cold start's large first barrier steps move
+    /// far from the guess, into whichever basin the path happens to reach: rotating the
+    /// problem about the polar axis (a 40° longitude shift, physically the same problem)
+    /// changed the result by 60 kg. From the small barrier the iterates stay in the basin of
+    /// the guess (the same 1616.04 kg with and without the shift, 12 segments) and converge
+    /// in fewer iterations (median 92 instead of 215 over 20 DRL conditions, better or equal
+    /// optima on 14 of the 17 solved by both; `mecomap bench drl --samples 20`). On RTLS it
+    /// only cost iterations (231 vs 103 median, same optima).
+    pub guess_barrier_small: bool,
+    /// Hermite–Simpson segments of the aerodynamic coast (the other phases have
+    /// `segments_per_phase`). The coast is the longest phase inside the atmosphere and holds
+    /// the load peaks; it carries most of the discretisation error. Measured on the nominal
+    /// cases (12 segments elsewhere): DRL 12 → 24 coast segments moves m_f by −2.3 kg
+    /// (1616.04 → 1613.72 kg; 48: 1613.36, 96: 1613.10) and the worst re-propagated path
+    /// violation from +0.66 % to +0.14 %; RTLS 1594.99 → 1582.75 kg, re-propagated defects
+    /// 141 m / 38 m/s → 7.9 m / 6.9 m/s, violation +21.6 % → +6.3 %.
+    pub aero_coast_segments: usize,
+    /// Passes of mesh refinement on the kept optimum ([`super::refine`]): the segments whose
+    /// re-propagated loads exceed a limit by more than `refine_violation_fraction` are split
+    /// and the problem solved again from the optimum (config `solver.mesh_refinements`,
+    /// default 3; 0: none).
+    pub mesh_refinements: usize,
+    /// Largest re-propagated violation `peak/limit − 1` left unrefined (config
+    /// `solver.refine_violation_fraction`, default 0.001).
+    pub refine_violation_fraction: f64,
+    /// Sℓ1QP iterations run before the interior-point method in each refinement pass (0:
+    /// none; default 10). The new collocation points start off the constraints (the
+    /// between-node peaks); from there the interior-point method's restoration ended locally
+    /// infeasible on the RTLS nominal case (the α rows of the split glide segments), while
+    /// the SQP's elastic subproblems cope with inconsistent linearisations: after 10 SQP
+    /// iterations the interior-point method converged ([`super::refine`]).
+    pub refine_sqp_iterations: usize,
+    /// Minimum entry-burn durations, s, through which a with-entry-burn optimum whose burn
+    /// lasts its minimum is continued (solved warm at each, in order) before the burn is
+    /// dropped ([`entry_burn_dropped`]); empty (the DRL default): dropped at once. RTLS:
+    /// 0.3, 0.1, 0.03 s ([`RecoveryOptions::rtls_from_config`]).
+    pub entry_burn_shrink_s: Vec<f64>,
+}
+
+/// The DRL options (the same type as every recovery problem's).
+pub type DrlOptions = RecoveryOptions;
+
+impl RecoveryOptions {
+    /// Options from the configuration (`[solver]`, `[constraints]`).
+    pub fn from_config(cfg: &Config) -> Self {
+        let sqp = SqpSettings {
+            max_iterations: cfg.solver.max_iterations as usize,
+            tol_optimality: cfg.solver.kkt_tolerance,
+            // one line per SQP iteration on stderr, for diagnosing a solve
+            verbose: std::env::var_os("MECOMAP_SQP_VERBOSE").is_some(),
+            method: match cfg.solver.method {
+                crate::config::NlpMethodChoice::Sqp => crate::nlp::NlpMethod::Sqp,
+                crate::config::NlpMethodChoice::InteriorPoint => {
+                    crate::nlp::NlpMethod::InteriorPoint
+                }
+            },
+            ..SqpSettings::default()
+        };
+        let guidance = GuidanceSettings {
+            touchdown_speed_m_s: cfg.constraints.touchdown_speed_m_s,
+            max_dynamic_pressure_pa: cfg.constraints.max_dynamic_pressure_pa,
+            max_heat_flux_w_m2: cfg.constraints.max_heat_flux_w_m2,
+            max_axial_load_g: cfg.constraints.max_axial_load_g,
+            ..GuidanceSettings::default()
+        };
+        Self {
+            segments_per_phase: (cfg.solver.segments_per_phase as usize).max(2),
+            sqp,
+            guidance,
+            boostback: BoostbackSettings::default(),
+            structures: vec![Structure::WithEntryBurn, Structure::WithoutEntryBurn],
+            entry_burn_min_s: cfg.solver.entry_burn_min_s,
+            attitude_regularisation: cfg.solver.attitude_regularisation,
+            duration_scale_s: 0.0,
+            unit_band: (1.0, 1.0),
+            pad_scale_m: 100.0,
+            aoa_margin_deg: 0.0,
+            objective_scale_kg: 1000.0,
+            warm_restarts: 2,
+            margin_problem: true,
+            loads_in_ballistic_arc: false,
+            interior_path_points: true,
+            interior_path_aoa: true,
+            guess_barrier_small: true,
+            aero_coast_segments: (cfg.solver.aero_coast_segments as usize).max(2),
+            mesh_refinements: cfg.solver.mesh_refinements as usize,
+            refine_violation_fraction: cfg.solver.refine_violation_fraction,
+            refine_sqp_iterations: 10,
+            entry_burn_shrink_s: Vec::new(),
+        }
+    }
+}
+
+impl RecoveryOptions {
+    /// The RTLS options: [`RecoveryOptions::from_config`] with three changes that the RTLS
+    /// end game needs (measured on the nominal case, 1700 m/s, 70°, 35 km):
+    ///
+    /// - `aoa_margin_deg = 0.1`: the built-in trimmed table ends at α = 15°, the RTLS limit;
+    ///   beyond its edge the coefficients are held (a kink in their derivatives), which put
+    ///   the kink on the active AoA constraint and stalled the SQP. Imposing α ≤ 14.9° keeps
+    ///   the iterates on the smooth side (a stricter limit, so the SPEC limit still holds);
+    /// - `unit_band = (0.7, 1.3)`: ‖u‖² in a band instead of = 1 (the dynamics, the loads and
+    ///   the touchdown cone use û = u/‖u‖, so only the parametrisation changes): the equality
+    ///   rows' second-order error at every node otherwise held the trust region small;
+    /// - `duration_scale_s = 300`: one scale for every duration, so the aerodynamic coast
+    ///   (whose optimal length is about twice the guessed one) can move in few iterations.
+    /// - the first guess glides through the aerodynamic coast at α = α_max − 0.5° with the
+    ///   lift up ([`GuidanceSettings::glide_aoa_deg`]), as the optimum does (it roughly
+    ///   doubles the coast and nearly removes the entry burn), instead of falling base-first:
+    ///   386 instead of 588 iterations on the nominal case.
+    /// - `entry_burn_shrink_s = [0.3, 0.1, 0.03]`: a with-entry-burn optimum whose 1 s burn is
+    ///   at its minimum is continued to a 0.03 s burn before the burn is dropped (the RTLS
+    ///   optimum has none on 121 of the 123 paper samples): dropping 1 s at once made the
+    ///   result depend on the last digits of the optimum (see [`entry_burn_dropped`]).
+    pub fn rtls_from_config(cfg: &Config) -> Self {
+        let mut o = Self {
+            aoa_margin_deg: 0.1,
+            unit_band: (0.7, 1.3),
+            duration_scale_s: 300.0,
+            interior_path_points: false,
+            interior_path_aoa: false,
+            guess_barrier_small: false,
+            entry_burn_shrink_s: vec![0.3, 0.1, 0.03],
+            ..Self::from_config(cfg)
+        };
+        o.guidance.glide_aoa_deg = (cfg.constraints.max_aoa_rtls_deg - 0.5).max(0.0);
+        o
+    }
+
+    /// The options [`crate::recovery::solve_recovery`] uses for `strategy`:
+    /// [`RecoveryOptions::rtls_from_config`] or [`RecoveryOptions::from_config`] (DRL).
+    pub fn for_strategy(cfg: &Config, strategy: Strategy) -> Self {
+        match strategy {
+            Strategy::Rtls => Self::rtls_from_config(cfg),
+            Strategy::Drl => Self::from_config(cfg),
+        }
+    }
+}

@@ -1,0 +1,197 @@
+//! The result of a recovery solve: its structure, every attempt, the kept solution and its
+//! assessment in physical units, and the errors of malformed input.
+
+use std::time::Instant;
+
+use crate::config::Strategy;
+use crate::meco::MecoError;
+use crate::nlp::Status;
+use crate::ocp::OcpSolution;
+
+use super::assess::{PeakLoads, TouchdownReport};
+use super::phase::RecoveryPhase;
+
+/// Errors of the recovery problems (malformed input; numerical outcomes are statuses).
+#[derive(Debug, thiserror::Error)]
+pub enum RecoveryError {
+    /// The MECO condition is invalid.
+    #[error("MECO condition: {0}")]
+    Meco(#[from] MecoError),
+    /// The aerodynamic model could not be built.
+    #[error("aerodynamics: {0}")]
+    Aero(#[from] crate::aero::AeroError),
+    /// The strategy does not match the solver.
+    #[error("strategy: expected {expected}, got {got}")]
+    Strategy {
+        /// Expected strategy.
+        expected: &'static str,
+        /// Given strategy.
+        got: &'static str,
+    },
+    /// The problem description was rejected by the transcription.
+    #[error("optimal control problem: {0}")]
+    Ocp(#[from] crate::ocp::OcpError),
+}
+
+/// Result type of the recovery module.
+pub type Result<T> = std::result::Result<T, RecoveryError>;
+
+/// Entry-burn structure of a recovery solve.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Structure {
+    /// With an entry burn of at least `solver.entry_burn_min_s`.
+    WithEntryBurn,
+    /// Without an entry burn (the aerodynamic coast follows the ballistic arc).
+    WithoutEntryBurn,
+}
+
+impl Structure {
+    /// Lower-case name.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Structure::WithEntryBurn => "with_entry_burn",
+            Structure::WithoutEntryBurn => "without_entry_burn",
+        }
+    }
+}
+
+/// Summary of one structure's solve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Attempt {
+    /// Structure.
+    pub structure: Structure,
+    /// Solver status.
+    pub status: Status,
+    /// Feasible by the SPEC §3 criteria.
+    pub feasible: bool,
+    /// Landing mass, kg (NaN without a solution).
+    pub landing_mass_kg: f64,
+    /// SQP iterations.
+    pub iterations: usize,
+    /// Wall time, s.
+    pub time_s: f64,
+    /// Status message.
+    pub message: String,
+}
+
+impl Attempt {
+    /// An attempt of `structure` that produced no solution (status `numerical_failure`, no
+    /// landing mass, no iterations), started at `t0`.
+    pub(crate) fn failed(structure: Structure, t0: Instant, message: String) -> Self {
+        Self {
+            structure,
+            status: Status::NumericalFailure,
+            feasible: false,
+            landing_mass_kg: f64::NAN,
+            iterations: 0,
+            time_s: t0.elapsed().as_secs_f64(),
+            message,
+        }
+    }
+}
+
+/// The result of a recovery solve.
+#[derive(Clone, Debug)]
+pub struct RecoverySolution {
+    /// Strategy.
+    pub strategy: Strategy,
+    /// The structure kept (`None` when nothing was solved).
+    pub structure: Option<Structure>,
+    /// Solver status of the kept solve.
+    pub status: Status,
+    /// Reason for the status.
+    pub message: String,
+    /// Converged, within every tolerance (SPEC §3) and m_f ≥ dry mass.
+    pub feasible: bool,
+    /// Landing mass m_f, kg.
+    pub landing_mass_kg: f64,
+    /// Propellant used, 2000 kg − m_f, kg.
+    pub propellant_kg: f64,
+    /// Margin m_f − m_dry, kg.
+    pub margin_kg: f64,
+    /// Phase names.
+    pub phase_names: Vec<String>,
+    /// Phase durations, s.
+    pub phase_durations_s: Vec<f64>,
+    /// Peak loads at the nodes of the constrained phases.
+    pub peak_loads: PeakLoads,
+    /// Peak loads at the nodes of the phases without load limits (the DRL ballistic arc, the
+    /// RTLS boost-back).
+    pub peak_loads_ballistic: PeakLoads,
+    /// Largest path-constraint violation at the nodes, as a fraction of its limit (≤ 0:
+    /// satisfied).
+    pub max_path_violation_fraction: f64,
+    /// Lowest altitude at the nodes, m.
+    pub min_altitude_m: f64,
+    /// Touchdown conditions.
+    pub touchdown: TouchdownReport,
+    /// RTLS: Δv of the boost-back burn, ∫ F/m dt (Simpson's rule on the collocation points),
+    /// m/s; NaN for DRL or without a solution.
+    pub boostback_dv_m_s: f64,
+    /// SQP iterations of the kept solve.
+    pub iterations: usize,
+    /// Wall time of all solves (guesses included), s.
+    pub time_s: f64,
+    /// Every structure tried.
+    pub attempts: Vec<Attempt>,
+    /// The kept optimal-control solution.
+    pub solution: Option<OcpSolution>,
+    /// Minimum MECO mass needed to land dry, kg, when the main problem is infeasible and the
+    /// shortfall problem was solved (then `margin_kg` = m_MECO − this, negative); NaN
+    /// otherwise.
+    pub min_meco_mass_kg: f64,
+    /// The phase models of the kept solution, in order (for re-propagation and the time
+    /// history, [`crate::verify`]); empty without a solution.
+    pub phases: Vec<RecoveryPhase>,
+}
+
+impl RecoverySolution {
+    /// An empty (unsolved) result of `strategy`.
+    pub(crate) fn unsolved(strategy: Strategy) -> Self {
+        Self {
+            strategy,
+            structure: None,
+            status: Status::NumericalFailure,
+            message: String::new(),
+            feasible: false,
+            landing_mass_kg: f64::NAN,
+            propellant_kg: f64::NAN,
+            margin_kg: f64::NAN,
+            phase_names: vec![],
+            phase_durations_s: vec![],
+            peak_loads: PeakLoads::nan(),
+            peak_loads_ballistic: PeakLoads::nan(),
+            max_path_violation_fraction: f64::NAN,
+            min_altitude_m: f64::NAN,
+            touchdown: TouchdownReport::nan(),
+            boostback_dv_m_s: f64::NAN,
+            iterations: 0,
+            time_s: 0.0,
+            attempts: vec![],
+            solution: None,
+            min_meco_mass_kg: f64::NAN,
+            phases: vec![],
+        }
+    }
+}
+
+/// True when recovery result `a` is better than `b`: feasible first, then with a computed
+/// margin (infeasible side), then optimal, then the larger margin.
+pub(crate) fn better_result(a: &RecoverySolution, b: &RecoverySolution) -> bool {
+    let key = |s: &RecoverySolution| {
+        (
+            s.feasible,
+            s.min_meco_mass_kg.is_finite(),
+            s.status == Status::Optimal,
+        )
+    };
+    let (ka, kb) = (key(a), key(b));
+    let margin = |s: &RecoverySolution| {
+        if s.margin_kg.is_finite() {
+            s.margin_kg
+        } else {
+            f64::NEG_INFINITY
+        }
+    };
+    ka > kb || (ka == kb && margin(a) > margin(b))
+}
