@@ -92,7 +92,8 @@ pub(crate) fn attempt<S: SampleSolver>(
 ) -> Option<JournalEntry<S::Record>> {
     contained::<S::Record>(sample, round, None, budget, |deadline| {
         if round == 0 {
-            Some(solver.solve(sample, None, deadline))
+            // the first round: from the warm-start parent when one is given
+            Some(solver.solve_from_parent(sample, neighbours.first().copied(), deadline))
         } else {
             solver.retry(sample, neighbours, round, deadline)
         }

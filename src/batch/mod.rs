@@ -75,6 +75,7 @@ mod journal;
 mod output;
 mod pool;
 mod shard;
+mod tree;
 
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -97,6 +98,7 @@ pub fn final_records<R: BatchRecord>(dir: &std::path::Path) -> Result<Vec<R>> {
 }
 pub use pool::{run_batch, BatchSummary, PolishImprovement, PolishSummary};
 pub use shard::{merge, MergeSummary, Shard};
+pub use tree::WarmTree;
 
 /// File name of the journal inside a study folder.
 pub const JOURNAL_FILE: &str = "journal.jsonl";
@@ -169,6 +171,26 @@ pub trait SampleSolver: Sync {
         warm: Option<&Self::Record>,
         deadline: std::time::Instant,
     ) -> Self::Record;
+    /// Solve `sample` from the record of its parent in the design's warm-start tree
+    /// ([`WarmTree`]) when the parent succeeded, and cold ([`Self::solve`] without a warm
+    /// start) when there is none or that solve does not succeed; the cold result is kept
+    /// unless the warm one is [`BatchRecord::better_than`] it.
+    fn solve_from_parent(
+        &self,
+        sample: &Sample,
+        parent: Option<&Self::Record>,
+        deadline: std::time::Instant,
+    ) -> Self::Record {
+        if let Some(p) = parent.filter(|p| p.is_success()) {
+            let warm = self.solve(sample, Some(p), deadline);
+            if warm.is_success() {
+                return warm;
+            }
+            let cold = self.solve(sample, None, deadline);
+            return if warm.better_than(&cold) { warm } else { cold };
+        }
+        self.solve(sample, None, deadline)
+    }
     /// Attempt `attempt` (1-based) after a failure, with the nearest solved neighbours
     /// (nearest first, possibly empty). `None` declines (the failure stays final). The default
     /// warm-starts [`Self::solve`] from the nearest neighbour, declining when there is none;
@@ -208,6 +230,11 @@ pub struct BatchOptions {
     /// Set it to stop the batch: running solves finish and are journaled, no new one starts
     /// (e.g. from a Ctrl-C handler). The run then reports `interrupted`.
     pub stop: Option<Arc<AtomicBool>>,
+    /// The first round along the design's warm-start tree ([`WarmTree`]) rooted at the sample
+    /// nearest to this point (raw inputs: velocity, FPA, third variable): level by level,
+    /// each sample from its parent's solution ([`SampleSolver::solve_from_parent`]). `None`:
+    /// every first solve cold, all at once.
+    pub warm_tree_centre: Option<[f64; 3]>,
 }
 
 impl Default for BatchOptions {
@@ -221,6 +248,7 @@ impl Default for BatchOptions {
             polish_neighbours: 0,
             progress: true,
             stop: None,
+            warm_tree_centre: None,
         }
     }
 }

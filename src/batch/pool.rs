@@ -15,6 +15,7 @@ use serde::Serialize;
 use super::isolate::{attempt, polish_attempt, QuietPanics};
 use super::journal::{best_entries, pre_polish_entries, Journal, StudyMeta};
 use super::output::write_outputs;
+use super::tree::WarmTree;
 use super::{
     io_err, BatchError, BatchOptions, BatchRecord, JournalEntry, Result, Sample, SampleSolver,
     POLISH_FILE,
@@ -204,7 +205,11 @@ impl InputSpace {
     }
 
     pub fn unit(&self, s: &Sample) -> [f64; 3] {
-        let x = raw(s);
+        self.unit_of(raw(s))
+    }
+
+    /// The normalised coordinates of raw inputs (velocity, FPA, third variable).
+    pub fn unit_of(&self, x: [f64; 3]) -> [f64; 3] {
         [0, 1, 2].map(|k| (x[k] - self.lo[k]) / self.span[k])
     }
 }
@@ -336,6 +341,9 @@ pub fn run_batch<S: SampleSolver>(
     summary.share = share.len();
     let space = InputSpace::new(samples);
     let units: Vec<[f64; 3]> = samples.iter().map(|s| space.unit(s)).collect();
+    let tree = opts
+        .warm_tree_centre
+        .map(|c| WarmTree::new(&units, space.unit_of(c)));
     let budget = Duration::from_secs_f64(opts.time_budget_s);
     let stop_local = AtomicBool::new(false);
     let stop = opts.stop.as_deref().unwrap_or(&stop_local);
@@ -409,37 +417,82 @@ pub fn run_batch<S: SampleSolver>(
         };
         let bar = progress_bar(show, todo.len(), prefix);
         let failures = AtomicUsize::new(0);
-        let fresh: Mutex<Vec<JournalEntry<S::Record>>> = Mutex::new(Vec::new());
-        pool.install(|| {
-            todo.par_iter().for_each(|s| {
-                if stop.load(Ordering::SeqCst) {
-                    return;
-                }
-                let neigh = if round == 0 {
-                    Vec::new()
-                } else {
-                    nearest(units[s.id], &cands, opts.neighbours)
-                };
-                let Some(entry) = attempt(solver, s, round, &neigh, budget) else {
+        // round 0 along the warm-start tree: level by level, each sample from its parent's
+        // first success (the design's tree, so the same in every run); otherwise one group
+        let groups: Vec<Vec<&Sample>> = match (&tree, round) {
+            (Some(t), 0) => t
+                .levels()
+                .into_iter()
+                .map(|lv| {
+                    lv.into_iter()
+                        .filter(|&i| todo.iter().any(|s| s.id == i))
+                        .map(|i| &samples[i])
+                        .collect::<Vec<_>>()
+                })
+                .filter(|g| !g.is_empty())
+                .collect(),
+            _ => vec![todo.clone()],
+        };
+        let mut round_fresh: Vec<JournalEntry<S::Record>> = Vec::new();
+        for group in groups {
+            if stop.load(Ordering::SeqCst) {
+                break;
+            }
+            let parents: BTreeMap<usize, &S::Record> = entries
+                .iter()
+                .chain(&round_fresh)
+                .filter(|e| !e.is_polish() && e.record.is_success())
+                .fold(BTreeMap::new(), |mut m, e| {
+                    m.entry(e.id).or_insert(&e.record);
+                    m
+                });
+            let fresh: Mutex<Vec<JournalEntry<S::Record>>> = Mutex::new(Vec::new());
+            pool.install(|| {
+                group.par_iter().for_each(|s| {
+                    if stop.load(Ordering::SeqCst) {
+                        return;
+                    }
+                    let neigh = if round == 0 {
+                        let parent = tree.as_ref().and_then(|t| t.parent[s.id]);
+                        parent
+                            .and_then(|p| parents.get(&p).copied())
+                            .into_iter()
+                            .collect()
+                    } else {
+                        nearest(units[s.id], &cands, opts.neighbours)
+                    };
+                    let Some(entry) = attempt(solver, s, round, &neigh, budget) else {
+                        bar.inc(1);
+                        return;
+                    };
+                    if let Err(e) = journal.append(&entry) {
+                        stop.store(true, Ordering::SeqCst);
+                        journal_error
+                            .lock()
+                            .unwrap_or_else(|p| p.into_inner())
+                            .get_or_insert(e);
+                        return;
+                    }
+                    if !entry.record.is_success() {
+                        let n = failures.fetch_add(1, Ordering::Relaxed) + 1;
+                        bar.set_message(format!("failed {n}"));
+                    }
                     bar.inc(1);
-                    return;
-                };
-                if let Err(e) = journal.append(&entry) {
-                    stop.store(true, Ordering::SeqCst);
-                    journal_error
-                        .lock()
-                        .unwrap_or_else(|p| p.into_inner())
-                        .get_or_insert(e);
-                    return;
-                }
-                if !entry.record.is_success() {
-                    let n = failures.fetch_add(1, Ordering::Relaxed) + 1;
-                    bar.set_message(format!("failed {n}"));
-                }
-                bar.inc(1);
-                fresh.lock().unwrap_or_else(|p| p.into_inner()).push(entry);
-            })
-        });
+                    fresh.lock().unwrap_or_else(|p| p.into_inner()).push(entry);
+                })
+            });
+            let mut fresh = fresh.into_inner().unwrap_or_else(|p| p.into_inner());
+            // Keep the journal's in-memory copy in a scheduling-independent order.
+            fresh.sort_by_key(|e| e.id);
+            summary.attempts += fresh.len();
+            summary.over_budget += fresh.iter().filter(|e| e.over_budget).count();
+            summary.recovered_by_retry += fresh
+                .iter()
+                .filter(|e| e.round > 0 && e.record.is_success())
+                .count();
+            round_fresh.extend(fresh);
+        }
+        entries.extend(round_fresh);
         if !bar.is_hidden() {
             // One line per round stays on the terminal.
             let line = format!(
@@ -452,16 +505,6 @@ pub fn run_batch<S: SampleSolver>(
             bar.finish_and_clear();
             eprintln!("{line}");
         }
-        let mut fresh = fresh.into_inner().unwrap_or_else(|p| p.into_inner());
-        // Keep the journal's in-memory copy in a scheduling-independent order.
-        fresh.sort_by_key(|e| e.id);
-        summary.attempts += fresh.len();
-        summary.over_budget += fresh.iter().filter(|e| e.over_budget).count();
-        summary.recovered_by_retry += fresh
-            .iter()
-            .filter(|e| e.round > 0 && e.record.is_success())
-            .count();
-        entries.extend(fresh);
     }
     let polish_round = opts.retries + 1;
     let mut polish_run = (0, 0.0);

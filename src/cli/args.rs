@@ -201,9 +201,18 @@ pub enum Command {
         /// used (default: the built-in defaults).
         #[arg(long, value_name = "CONFIG")]
         config: Option<PathBuf>,
-        /// Recovery benchmarks: number of MECO conditions per strategy (≥ 5: the five fixed
-        /// conditions, then a seeded Latin hypercube over velocity and FPA).
-        #[arg(long, value_name = "N", default_value_t = 5)]
+        /// Recovery benchmarks: number of MECO conditions per strategy (the 13 fixed ones —
+        /// nominal, four interior points, the domain's eight vertices — then a seeded Latin
+        /// hypercube over velocity and FPA).
+        #[arg(long, value_name = "N", default_value_t = 13)]
         samples: usize,
+        /// Recovery benchmarks: solve the points along the design's warm-start tree rooted at
+        /// the nominal point, as a study does (default: each point cold).
+        #[arg(long)]
+        tree: bool,
+        /// Recovery benchmarks: also solve the set with this many workers and report the
+        /// throughput (1: one thread only).
+        #[arg(long, value_name = "N", default_value_t = 2)]
+        jobs: usize,
     },
 }

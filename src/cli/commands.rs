@@ -91,7 +91,9 @@ pub fn dispatch(cmd: super::Cli) -> Result<()> {
             what,
             config,
             samples,
-        } => bench_cmd(what.as_deref(), config.as_deref(), samples),
+            tree,
+            jobs,
+        } => bench_cmd(what.as_deref(), config.as_deref(), samples, tree, jobs),
     }
 }
 
@@ -363,10 +365,19 @@ fn fqa_cmd(config: Option<&Path>, out: &Path) -> Result<()> {
     Ok(())
 }
 
-fn bench_cmd(what: Option<&str>, config: Option<&Path>, samples: usize) -> Result<()> {
+fn bench_cmd(
+    what: Option<&str>,
+    config: Option<&Path>,
+    samples: usize,
+    tree: bool,
+    jobs: usize,
+) -> Result<()> {
     let what = what.unwrap_or("all");
-    if samples < 5 {
-        bail!("--samples: expected at least 5 MECO conditions, got {samples}");
+    if samples < 13 {
+        bail!("--samples: expected at least 13 MECO conditions (the fixed set), got {samples}");
+    }
+    if jobs == 0 {
+        bail!("--jobs: expected at least 1 worker, got 0");
     }
     let known = [
         "all",
@@ -418,7 +429,7 @@ fn bench_cmd(what: Option<&str>, config: Option<&Path>, samples: usize) -> Resul
         None => Config::default(),
     };
     for &s in strategies {
-        let b = crate::study::bench::bench_recovery(&cfg, s, 2, samples)?;
+        let b = crate::study::bench::bench_recovery(&cfg, s, jobs, samples, tree)?;
         print!("{}", crate::study::bench::format_recovery_bench(&b));
     }
     Ok(())
@@ -568,7 +579,8 @@ fn solve_cmd(a: &MecoArgs, json: bool, trajectory: Option<&Path>) -> Result<()> 
             "velocity_m_s": inputs.velocity_m_s,
             "fpa_deg": inputs.fpa_deg,
             inputs.strategy.third_input(): inputs.third,
-            "status": sol.status.as_str(),
+            "status": sol.verdict(),
+            "solver_status": sol.status.as_str(),
             "message": sol.message,
             "feasible": sol.feasible,
             "landing_mass_kg": num(if sol.feasible { sol.landing_mass_kg } else { f64::NAN }),
@@ -583,7 +595,7 @@ fn solve_cmd(a: &MecoArgs, json: bool, trajectory: Option<&Path>) -> Result<()> 
                 f64::NAN
             }),
             "min_meco_mass_kg": num(sol.min_meco_mass_kg),
-            "structure": sol.structure.map(|s| s.as_str()),
+            "structure": sol.flown_structure().map(|s| s.as_str()),
             "iterations": sol.iterations,
             "solve_time_s": sol.time_s,
             "multistart_attempts": multistarts,
@@ -619,11 +631,11 @@ fn solve_cmd(a: &MecoArgs, json: bool, trajectory: Option<&Path>) -> Result<()> 
         inputs.fpa_deg,
         inputs.strategy.third_input(),
         inputs.third,
-        sol.status.as_str(),
+        sol.verdict(),
         if sol.feasible {
-            ", feasible"
+            ", feasible".to_string()
         } else {
-            ", NOT feasible"
+            format!(", NOT feasible (solver: {})", sol.status.as_str())
         }
     );
     if !sol.message.is_empty() {
@@ -635,7 +647,7 @@ fn solve_cmd(a: &MecoArgs, json: bool, trajectory: Option<&Path>) -> Result<()> 
             sol.landing_mass_kg,
             sol.propellant_kg,
             sol.margin_kg,
-            sol.structure.map_or("none", |s| s.as_str())
+            sol.flown_structure().map_or("none", |s| s.as_str())
         );
     } else {
         println!(

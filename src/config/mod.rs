@@ -603,7 +603,9 @@ pub struct SolverConfig {
     /// sample of session 8's paper study, 41.7 s with two runs sharing 2 cores), keeps runs
     /// reproducible; session 8's 60 s cut the mesh refinement of 26 of its 123 RTLS samples.
     pub time_budget_s: f64,
-    /// Minimum entry-burn duration of the "with entry burn" structure, s.
+    /// Minimum entry-burn duration, s. 0 (default): the burn is a phase whose duration may
+    /// vanish, and one problem covers the structures with and without it; > 0: both
+    /// structures are solved, the better kept.
     pub entry_burn_min_s: f64,
     /// Weight of the coasting-attitude regulariser.
     pub attitude_regularisation: f64,
@@ -613,6 +615,10 @@ pub struct SolverConfig {
     /// Polishing pass after the batch: each sample is re-solved warm-started from this many of
     /// its nearest solved neighbours and the better optimum kept (0: no polishing).
     pub polish_neighbours: u32,
+    /// Solve a study's samples along the design's warm-start tree rooted at the nominal MECO
+    /// point ([`crate::batch::WarmTree`]): each sample starts from its parent's solution,
+    /// cold from the guidance law when that fails. `false`: every sample cold.
+    pub warm_start_tree: bool,
 }
 
 /// `solver.method`.
@@ -639,10 +645,11 @@ impl Default for SolverConfig {
             multistarts: 6,
             starts_per_sample: 1,
             time_budget_s: 600.0,
-            entry_burn_min_s: 1.0,
+            entry_burn_min_s: 0.0,
             attitude_regularisation: 1e-3,
             method: NlpMethodChoice::InteriorPoint,
             polish_neighbours: 0,
+            warm_start_tree: true,
         }
     }
 }

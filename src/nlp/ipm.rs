@@ -116,6 +116,11 @@ pub struct IpmSettings {
     pub bound_frac: f64,
     /// Initial bound multipliers. Default 1.
     pub bound_mult_init: f64,
+    /// Start the bound multipliers on the central path, z_j = μ₀ / (distance of v_j to its
+    /// bound) (at most 1e3), instead of `bound_mult_init`: for a warm start with a small μ₀,
+    /// every bound's complementarity then equals μ₀ from the first iteration, so the iterates
+    /// need not first shrink z by orders of magnitude. Default false.
+    pub bound_mult_central: bool,
     /// Maximum number of second-order corrections per iteration. Default 4.
     pub max_soc: usize,
     /// Floor of the constraint regularisation δ_c on equality rows (removed again by iterative
@@ -145,6 +150,7 @@ impl Default for IpmSettings {
             bound_push: 1e-2,
             bound_frac: 1e-2,
             bound_mult_init: 1.0,
+            bound_mult_central: false,
             max_soc: 4,
             constraint_regularisation: 1e-6,
             bound_relax_factor: 1e-8,
@@ -186,6 +192,8 @@ const DC_BAR: f64 = 1e-8;
 /// Iterations with a wrong-inertia δ_w = 0 trial after which that trial is skipped (IPOPT's
 /// `degen_iters_max`).
 const DEGEN_ITERS: usize = 3;
+/// Largest initial bound multiplier of [`IpmSettings::bound_mult_central`].
+const Z_CENTRAL_MAX: f64 = 1e3;
 const NONE: usize = usize::MAX;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -563,6 +571,8 @@ struct Solver<'a, P: Nlp + ?Sized> {
     stats: SolveStats,
     t_eval: f64,
     t_lin: f64,
+    t_hess: f64,
+    t_factor: f64,
     t_start: Instant,
     // iterate
     v: Vec<f64>,
@@ -650,7 +660,9 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
         if ok {
             self.blocks = nb;
         }
-        self.t_eval += te.elapsed().as_secs_f64();
+        let dt = te.elapsed().as_secs_f64();
+        self.t_eval += dt;
+        self.t_hess += dt;
         ok
     }
 
@@ -790,6 +802,7 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
         let floor = self.st.constraint_regularisation;
         let mut xdiag = vec![0.0; nx];
         let mut rowdiag = vec![0.0; m];
+        let t_factor = &mut self.t_factor;
         let mut attempt = |kkt: &mut Kkt, dw: f64, dc: f64, reuse: bool, stats: &mut SolveStats| {
             for i in 0..nx {
                 xdiag[i] = sig[i] + dw;
@@ -805,7 +818,10 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
             if dw > 0.0 {
                 stats.penalty_resolves += 1;
             }
-            kkt.factor(&xdiag, &rowdiag, reuse)
+            let tf = Instant::now();
+            let f = kkt.factor(&xdiag, &rowdiag, reuse);
+            *t_factor += tf.elapsed().as_secs_f64();
+            f
         };
         // Algorithm IC: too many negative pivots → raise δ_w; too few (rank-deficient
         // constraints) or a zero pivot → raise δ_c
@@ -1017,7 +1033,9 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
             })
             .collect();
         self.stats.qp_solves += 1;
+        let tf = Instant::now();
         let ok = matches!(self.kkt.factor(&xdiag, &rowdiag, false), Factor::Done(_));
+        self.t_factor += tf.elapsed().as_secs_f64();
         self.t_lin += tl.elapsed().as_secs_f64();
         if !ok {
             self.lam.iter_mut().for_each(|v| *v = 0.0);
@@ -1123,8 +1141,16 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
         }
     }
 
-    /// The restoration phase (module documentation).
+    /// The restoration phase ([`Self::restore_steps`]), timed.
     fn restore(&mut self, iter: &mut usize) -> Resto {
+        let t0 = Instant::now();
+        let r = self.restore_steps(iter);
+        self.stats.time_restoration_s += t0.elapsed().as_secs_f64();
+        r
+    }
+
+    /// The restoration phase (module documentation).
+    fn restore_steps(&mut self, iter: &mut usize) -> Resto {
         let (nx, m) = (self.d.nx, self.d.m);
         let c0 = self.cvec(&self.v, &self.g);
         let theta0: f64 = c0.iter().map(|v| v.abs()).sum();
@@ -1197,7 +1223,9 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
                     })
                     .collect();
                 self.stats.qp_solves += 1;
+                let tf = Instant::now();
                 let fr = self.kkt.factor(&xdiag, &rowdiag, false);
+                self.t_factor += tf.elapsed().as_secs_f64();
                 self.t_lin += tl.elapsed().as_secs_f64();
                 if fr == Factor::Singular {
                     rho *= 10.0;
@@ -1369,6 +1397,8 @@ impl IpmSolver {
             stats: SolveStats::default(),
             t_eval: 0.0,
             t_lin: 0.0,
+            t_hess: 0.0,
+            t_factor: 0.0,
             t_start,
             v: v.clone(),
             x: x.clone(),
@@ -1406,12 +1436,19 @@ impl IpmSolver {
             s.v[nx + k] = push(s.d.lo[nx + k], s.d.hi[nx + k], s.g[r]);
         }
         v.copy_from_slice(&s.v);
+        let z0 = |dist: f64| {
+            if st.bound_mult_central {
+                (st.mu_init / dist.max(1e-300)).min(Z_CENTRAL_MAX)
+            } else {
+                st.bound_mult_init
+            }
+        };
         for j in 0..nv {
             if s.d.has_lo(j) {
-                s.zl[j] = st.bound_mult_init;
+                s.zl[j] = z0(s.v[j] - s.d.lo[j]);
             }
             if s.d.has_hi(j) {
-                s.zu[j] = st.bound_mult_init;
+                s.zu[j] = z0(s.d.hi[j] - s.v[j]);
             }
         }
         s.ls_multipliers();
@@ -1451,6 +1488,9 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
         self.stats.time_total_s = self.t_start.elapsed().as_secs_f64();
         self.stats.time_eval_s = self.t_eval;
         self.stats.time_qp_s = self.t_lin;
+        self.stats.time_hessian_s = self.t_hess;
+        self.stats.time_factor_s = self.t_factor;
+        self.stats.nlp_solves = 1;
         let d = &self.d;
         // multipliers in the SQP's conventions
         let mut z = vec![0.0; d.n];

@@ -78,6 +78,11 @@ pub struct SqpSettings {
     /// bound pushes (1e-5) instead of its cold-start defaults, so it does not leave the
     /// neighbourhood of the given point. Ignored by the SQP. Default false.
     pub warm_start: bool,
+    /// With `warm_start`: the starting point is (near) an optimum of a nearby problem, so the
+    /// interior-point method starts its bound multipliers on the central path for μ₀
+    /// ([`crate::nlp::IpmSettings::bound_mult_central`]). Not for a first guess of a guidance
+    /// law: there the cold multipliers converge faster. Default false.
+    pub central_bound_multipliers: bool,
 }
 
 impl Default for SqpSettings {
@@ -103,6 +108,7 @@ impl Default for SqpSettings {
             deadline: None,
             method: NlpMethod::Sqp,
             warm_start: false,
+            central_bound_multipliers: false,
         }
     }
 }

@@ -60,6 +60,37 @@ pub struct SolveStats {
     pub time_qp_s: f64,
     /// Wall time in problem evaluations (values, derivatives, Hessian), seconds.
     pub time_eval_s: f64,
+    /// Of `time_eval_s`: the Hessian of the Lagrangian, seconds (interior point only).
+    pub time_hessian_s: f64,
+    /// Of `time_qp_s`: the numeric factorisations of the KKT matrix (assembly, equilibration,
+    /// LDLᵀ), seconds (interior point only).
+    pub time_factor_s: f64,
+    /// Wall time in the restoration phase (its evaluations and linear algebra included),
+    /// seconds (interior point only).
+    pub time_restoration_s: f64,
+    /// NLP solves these statistics add up (1 for one solve).
+    pub nlp_solves: usize,
+}
+
+impl SolveStats {
+    /// Adds the counters and timings of `other` (the statistics of several solves).
+    pub fn add(&mut self, other: &SolveStats) {
+        self.iterations += other.iterations;
+        self.qp_solves += other.qp_solves;
+        self.qp_iterations += other.qp_iterations;
+        self.elastic_subproblems += other.elastic_subproblems;
+        self.accepted_steps += other.accepted_steps;
+        self.penalty_resolves += other.penalty_resolves;
+        self.second_order_attempts += other.second_order_attempts;
+        self.second_order_corrections += other.second_order_corrections;
+        self.time_total_s += other.time_total_s;
+        self.time_qp_s += other.time_qp_s;
+        self.time_eval_s += other.time_eval_s;
+        self.time_hessian_s += other.time_hessian_s;
+        self.time_factor_s += other.time_factor_s;
+        self.time_restoration_s += other.time_restoration_s;
+        self.nlp_solves += other.nlp_solves;
+    }
 }
 
 /// Result of [`crate::nlp::SqpSolver::solve`].

@@ -71,10 +71,13 @@ pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpS
                 ipm.mu_init = 1e-4;
                 ipm.bound_push = 1e-5;
                 ipm.bound_frac = 1e-5;
+                ipm.bound_mult_central = settings.central_bound_multipliers;
             }
             IpmSolver::new(ipm).solve(&mut tr, &x0)?
         }
     };
+    let mut sol = sol;
+    sol.stats.nlp_solves = 1;
     if settings.verbose && sol.constraint_violation > settings.tol_feasibility {
         for (e, what) in tr.worst_rows(&sol.constraints, 8) {
             eprintln!("violated {e:.3e}: {what}");

@@ -225,6 +225,12 @@ pub fn solve_drl_with(
     let time_s = out.time_s + cold.time_s;
     let mut attempts = out.attempts.clone();
     attempts.append(&mut cold.attempts);
+    let mut stats = out.nlp_stats.clone();
+    stats.add(&cold.nlp_stats);
+    let (guess_s, verify_s) = (
+        out.guess_time_s + cold.guess_time_s,
+        out.verify_time_s + cold.verify_time_s,
+    );
     let mut kept = if better_result(&cold, &out) {
         cold
     } else {
@@ -232,6 +238,9 @@ pub fn solve_drl_with(
     };
     kept.time_s = time_s;
     kept.attempts = attempts;
+    kept.nlp_stats = stats;
+    kept.guess_time_s = guess_s;
+    kept.verify_time_s = verify_s;
     Ok(kept)
 }
 

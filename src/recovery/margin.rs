@@ -60,6 +60,7 @@ pub(crate) fn shortfall(
         if let Ok(s) = solve_with_restarts(&var, opts, 0) {
             let ok = s.status == Status::Optimal;
             out.iterations += s.iterations;
+            out.nlp_stats.add(&s.stats);
             sol = Some(s);
             if ok {
                 break;

@@ -21,9 +21,12 @@ pub struct RecoveryOptions {
     pub guidance: GuidanceSettings,
     /// RTLS only: targeting of the boost-back burn of the first guess.
     pub boostback: BoostbackSettings,
-    /// Structures to solve (the better feasible one is kept).
+    /// Structures to solve (the better feasible one is kept). Default: the problem with an
+    /// entry burn alone when its minimum duration is 0 (the burn may vanish, so it covers both
+    /// structures: [`super::pipeline`]), both structures otherwise.
     pub structures: Vec<Structure>,
-    /// Minimum entry-burn duration, s.
+    /// Minimum entry-burn duration, s (`solver.entry_burn_min_s`, default 0: the burn may
+    /// vanish).
     pub entry_burn_min_s: f64,
     /// Weight of the attitude regulariser.
     pub attitude_regularisation: f64,
@@ -55,18 +58,13 @@ pub struct RecoveryOptions {
     /// collocation points otherwise (DRL nominal: n_x 7.75 g re-propagated against 7.5 g at
     /// the nodes). Default true.
     pub interior_path_points: bool,
-    /// Include the angle-of-attack row in the interior points (default true; RTLS false).
-    ///
-    /// RTLS uses neither (`rtls_from_config`): with interior points its with-entry-burn
-    /// structure ended in numerical failure / iteration limits on the nominal case (α is held
-    /// at the edge of the trimmed table there), so its between-node peaks are only measured
-    /// by the re-propagation, not bounded.
+    /// Include the angle-of-attack row in the interior points (default true).
     pub interior_path_aoa: bool,
     /// Start the interior-point method from the guidance-law guess with its warm-start
     /// settings (μ₀ = 1e-4, bound pushes 1e-5, [`SqpSettings::warm_start`]) instead of the
     /// cold ones (μ₀ = 0.1, pushes 1e-2); when no structure then ends feasible nor with a
     /// computed margin, everything is solved once more cold and the better result kept.
-    /// Default true (DRL); RTLS false.
+    /// Default true (DRL); RTLS false ([`RecoveryOptions::rtls_from_config`]).
     ///
     /// The DRL problem has several KKT points (e.g. the entry burn at 62 km or at 106 km on
     /// the nominal case, 1616.6 vs 1556.6 kg). A cold start's large first barrier steps move
@@ -101,11 +99,6 @@ pub struct RecoveryOptions {
     /// the SQP's elastic subproblems cope with inconsistent linearisations: after 10 SQP
     /// iterations the interior-point method converged ([`super::refine`]).
     pub refine_sqp_iterations: usize,
-    /// Minimum entry-burn durations, s, through which a with-entry-burn optimum whose burn
-    /// lasts its minimum is continued (solved warm at each, in order) before the burn is
-    /// dropped ([`entry_burn_dropped`]); empty (the DRL default): dropped at once. RTLS:
-    /// 0.3, 0.1, 0.03 s ([`RecoveryOptions::rtls_from_config`]).
-    pub entry_burn_shrink_s: Vec<f64>,
 }
 
 /// The DRL options (the same type as every recovery problem's).
@@ -139,7 +132,11 @@ impl RecoveryOptions {
             sqp,
             guidance,
             boostback: BoostbackSettings::default(),
-            structures: vec![Structure::WithEntryBurn, Structure::WithoutEntryBurn],
+            structures: if cfg.solver.entry_burn_min_s > 0.0 {
+                vec![Structure::WithEntryBurn, Structure::WithoutEntryBurn]
+            } else {
+                vec![Structure::WithEntryBurn]
+            },
             entry_burn_min_s: cfg.solver.entry_burn_min_s,
             attitude_regularisation: cfg.solver.attitude_regularisation,
             duration_scale_s: 0.0,
@@ -157,41 +154,31 @@ impl RecoveryOptions {
             mesh_refinements: cfg.solver.mesh_refinements as usize,
             refine_violation_fraction: cfg.solver.refine_violation_fraction,
             refine_sqp_iterations: 10,
-            entry_burn_shrink_s: Vec::new(),
         }
     }
 }
 
 impl RecoveryOptions {
-    /// The RTLS options: [`RecoveryOptions::from_config`] with three changes that the RTLS
-    /// end game needs (measured on the nominal case, 1700 m/s, 70°, 35 km):
+    /// The RTLS options: [`RecoveryOptions::from_config`] with the changes that the RTLS
+    /// problem needs (measured on the nominal case, 1700 m/s, 70°, 35 km):
     ///
     /// - `aoa_margin_deg = 0.1`: the built-in trimmed table ends at α = 15°, the RTLS limit;
     ///   beyond its edge the coefficients are held (a kink in their derivatives), which put
-    ///   the kink on the active AoA constraint and stalled the SQP. Imposing α ≤ 14.9° keeps
-    ///   the iterates on the smooth side (a stricter limit, so the SPEC limit still holds);
-    /// - `unit_band = (0.7, 1.3)`: ‖u‖² in a band instead of = 1 (the dynamics, the loads and
-    ///   the touchdown cone use û = u/‖u‖, so only the parametrisation changes): the equality
-    ///   rows' second-order error at every node otherwise held the trust region small;
+    ///   the kink on the active AoA constraint. Imposing α ≤ 14.9° keeps the iterates on the
+    ///   smooth side (a stricter limit, so the SPEC limit still holds);
     /// - `duration_scale_s = 300`: one scale for every duration, so the aerodynamic coast
-    ///   (whose optimal length is about twice the guessed one) can move in few iterations.
+    ///   (whose optimal length is about twice the guessed one) can move in few iterations;
     /// - the first guess glides through the aerodynamic coast at α = α_max − 0.5° with the
     ///   lift up ([`GuidanceSettings::glide_aoa_deg`]), as the optimum does (it roughly
-    ///   doubles the coast and nearly removes the entry burn), instead of falling base-first:
-    ///   386 instead of 588 iterations on the nominal case.
-    /// - `entry_burn_shrink_s = [0.3, 0.1, 0.03]`: a with-entry-burn optimum whose 1 s burn is
-    ///   at its minimum is continued to a 0.03 s burn before the burn is dropped (the RTLS
-    ///   optimum has none on 121 of the 123 paper samples): dropping 1 s at once made the
-    ///   result depend on the last digits of the optimum (see [`entry_burn_dropped`]).
+    ///   doubles the coast and nearly removes the entry burn), instead of falling base-first;
+    /// - the interior-point method starts cold from the guidance law (μ₀ = 0.1;
+    ///   `guess_barrier_small = false`): the guess is farther from the optimum than the DRL
+    ///   one.
     pub fn rtls_from_config(cfg: &Config) -> Self {
         let mut o = Self {
             aoa_margin_deg: 0.1,
-            unit_band: (0.7, 1.3),
             duration_scale_s: 300.0,
-            interior_path_points: false,
-            interior_path_aoa: false,
             guess_barrier_small: false,
-            entry_burn_shrink_s: vec![0.3, 0.1, 0.03],
             ..Self::from_config(cfg)
         };
         o.guidance.glide_aoa_deg = (cfg.constraints.max_aoa_rtls_deg - 0.5).max(0.0);

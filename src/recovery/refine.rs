@@ -31,10 +31,10 @@
 //!
 //! so that, by the h² law, the excess falls to about half the tolerance in one pass. The
 //! problem is then solved again on the new mesh (the [`crate::ocp::Phase::mesh`] fractions)
-//! from the previous optimum ([`guess_on_meshes`]): first
-//! [`RecoveryOptions::refine_sqp_iterations`] Sℓ1QP iterations (default 10), then the
-//! interior-point method from their iterate with its warm-start settings (μ₀ = 1e-4,
-//! [`crate::nlp::SqpSettings::warm_start`]). Measured on the RTLS nominal case (+6.33 %
+//! from the previous optimum ([`guess_on_meshes`]) by the interior-point method with its
+//! warm-start settings (μ₀ = 1e-4, [`crate::nlp::SqpSettings::warm_start`]); when that does not
+//! end feasible, once more with [`RecoveryOptions::refine_sqp_iterations`] Sℓ1QP iterations
+//! (default 10) first and the interior-point method from their iterate. Measured on the RTLS nominal case (+6.33 %
 //! before refinement): the interior-point method alone, cold or warm, ended locally
 //! infeasible on the α rows of the split glide segments; the SQP alone converged (1572.41 kg,
 //! +0.38 %) in 229 iterations, 38 s; SQP then cold interior point reached other local optima
@@ -51,8 +51,7 @@
 //! (+0.14 %) → one pass → 1613.23 kg (+0.04 %), against 1612.95 kg (+0.04 %) with every
 //! phase's segments doubled (0.28 kg apart; 0.77 kg without refinement); RTLS nominal
 //! 1582.75 kg (+6.33 %) → two passes → 1571.47 kg (+0.04 %, defects 0.08 m, 0.05 m/s), its entry
-//! burn at the 1 s minimum; the structure without one, solved from there
-//! ([`super::common`]'s `entry_burn_dropped`), needs no further pass: 1577.66 kg (+0.04 %).
+//! burn at a 1 s minimum duration.
 
 use crate::config::Config;
 use crate::dynamics::RecoveryDynamics;
@@ -157,6 +156,16 @@ pub fn guess_on_meshes(sol: &OcpSolution, meshes: &[Vec<f64>]) -> OcpGuess {
     }
 }
 
+/// The outcome of [`refine`].
+pub(crate) struct Refined {
+    /// The kept problem, solution and assessment.
+    pub kept: (RecoveryProblem, OcpSolution, Assessment),
+    /// One attempt per pass.
+    pub attempts: Vec<Attempt>,
+    /// Wall time of the re-propagations, s.
+    pub verify_time_s: f64,
+}
+
 /// The refinement loop of the module docs on a feasible optimum `(prob, sol, a)`: returns the
 /// last feasible problem, solution and assessment, and one [`Attempt`] per pass.
 pub(crate) fn refine(
@@ -164,13 +173,17 @@ pub(crate) fn refine(
     dynm: &RecoveryDynamics,
     opts: &RecoveryOptions,
     first: (RecoveryProblem, OcpSolution, Assessment),
-) -> (RecoveryProblem, OcpSolution, Assessment, Vec<Attempt>) {
+) -> Refined {
     let mut attempts = Vec::new();
     let tol = opts.refine_violation_fraction;
-    let violation = |prob: &RecoveryProblem, sol: &OcpSolution| {
-        verify_solution(&prob.phases, sol, &Default::default())
+    let mut verify_time_s = 0.0;
+    let mut violation = |prob: &RecoveryProblem, sol: &OcpSolution| {
+        let t0 = std::time::Instant::now();
+        let v = verify_solution(&prob.phases, sol, &Default::default())
             .ok()
-            .filter(Verification::complete)
+            .filter(Verification::complete);
+        verify_time_s += t0.elapsed().as_secs_f64();
+        v
     };
     // every feasible solution met, with its re-propagated violation (NaN: not verified)
     let mut met: Vec<((RecoveryProblem, OcpSolution, Assessment), f64)> = Vec::new();
@@ -205,7 +218,25 @@ pub(crate) fn refine(
         // from the previous optimum: the small barrier keeps the iterates in its basin
         let mut o = opts.clone();
         o.sqp.warm_start = true;
-        let solved = solve_with_restarts(&next, &o, opts.refine_sqp_iterations);
+        o.sqp.central_bound_multipliers = true;
+        let mut solved = solve_with_restarts(&next, &o, 0);
+        let converged = |r: &crate::recovery::Result<OcpSolution>| {
+            r.as_ref()
+                .is_ok_and(|s| assess(cfg, dynm, &next, s).feasible)
+        };
+        if !converged(&solved) && opts.refine_sqp_iterations > 0 {
+            // the fallback: the Sℓ1QP lead, whose elastic subproblems cope with a start off
+            // the constraints, then the interior point warm
+            let lead = solve_with_restarts(&next, &o, opts.refine_sqp_iterations);
+            let spent = solved.ok();
+            solved = lead.map(|mut s| {
+                if let Some(f) = &spent {
+                    s.iterations += f.iterations;
+                    s.stats.add(&f.stats);
+                }
+                s
+            });
+        }
         met.push((current, v));
         match solved {
             Ok(s) => {
@@ -214,6 +245,7 @@ pub(crate) fn refine(
                 attempt.feasible = a.feasible;
                 attempt.landing_mass_kg = a.landing_mass_kg;
                 attempt.iterations = s.iterations;
+                attempt.stats = s.stats.clone();
                 attempt.message = format!("{what}: {}", s.message);
                 attempt.time_s = t0.elapsed().as_secs_f64();
                 attempts.push(attempt);
@@ -232,8 +264,12 @@ pub(crate) fn refine(
     }
     let vs: Vec<f64> = met.iter().map(|m| m.1).collect();
     let k = choose(&vs, ACCEPT_VIOLATION_FRACTION.max(tol));
-    let ((p, s, a), _) = met.swap_remove(k);
-    (p, s, a, attempts)
+    let (kept, _) = met.swap_remove(k);
+    Refined {
+        kept,
+        attempts,
+        verify_time_s,
+    }
 }
 
 /// The re-propagated violation the issue allows (1 %); see [`choose`].

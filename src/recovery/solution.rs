@@ -72,6 +72,8 @@ pub struct Attempt {
     pub time_s: f64,
     /// Status message.
     pub message: String,
+    /// Statistics of the NLP solves of this attempt (all of them: restarts, leads).
+    pub stats: crate::nlp::SolveStats,
 }
 
 impl Attempt {
@@ -86,6 +88,7 @@ impl Attempt {
             iterations: 0,
             time_s: t0.elapsed().as_secs_f64(),
             message,
+            stats: crate::nlp::SolveStats::default(),
         }
     }
 }
@@ -143,9 +146,48 @@ pub struct RecoverySolution {
     /// The phase models of the kept solution, in order (for re-propagation and the time
     /// history, [`crate::verify`]); empty without a solution.
     pub phases: Vec<RecoveryPhase>,
+    /// Statistics of every NLP solve of this result (the attempts and the margin problem).
+    pub nlp_stats: crate::nlp::SolveStats,
+    /// Wall time of the first guesses (guidance-law propagation and problem assembly), s.
+    pub guess_time_s: f64,
+    /// Wall time of the re-propagations during the solve (the mesh refinement's), s.
+    pub verify_time_s: f64,
 }
 
+/// An entry burn of at most this duration, s, has vanished: the optimum has none
+/// ([`RecoverySolution::flown_structure`]).
+pub const VANISHED_BURN_S: f64 = 0.01;
+
 impl RecoverySolution {
+    /// The structure the kept trajectory flies: [`Structure::WithoutEntryBurn`] also when the
+    /// problem had an entry burn whose duration vanished (≤ [`VANISHED_BURN_S`]); `None`
+    /// without a solution.
+    pub fn flown_structure(&self) -> Option<Structure> {
+        let vanished = self
+            .phase_names
+            .iter()
+            .zip(&self.phase_durations_s)
+            .any(|(n, d)| n == super::problem::ENTRY_BURN_PHASE && *d <= VANISHED_BURN_S);
+        match self.structure {
+            Some(Structure::WithEntryBurn) if vanished => Some(Structure::WithoutEntryBurn),
+            s => s,
+        }
+    }
+
+    /// The verdict about the MECO point (SPEC §3): `optimal` (a feasible optimum),
+    /// `infeasible` (the margin problem converged: the vehicle cannot land from this point
+    /// with its propellant) or `unknown` (no solve converged to either: the reason says why;
+    /// never a verdict about the vehicle).
+    pub fn verdict(&self) -> &'static str {
+        if self.feasible {
+            "optimal"
+        } else if self.min_meco_mass_kg.is_finite() {
+            "infeasible"
+        } else {
+            "unknown"
+        }
+    }
+
     /// An empty (unsolved) result of `strategy`.
     pub(crate) fn unsolved(strategy: Strategy) -> Self {
         Self {
@@ -171,6 +213,9 @@ impl RecoverySolution {
             solution: None,
             min_meco_mass_kg: f64::NAN,
             phases: vec![],
+            nlp_stats: crate::nlp::SolveStats::default(),
+            guess_time_s: 0.0,
+            verify_time_s: 0.0,
         }
     }
 }

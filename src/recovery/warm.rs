@@ -278,6 +278,7 @@ pub fn solve_recovery_warm(
     let mut o = opts.clone();
     o.structures = vec![warm.structure];
     o.sqp.warm_start = true;
+    o.sqp.central_bound_multipliers = true;
     let strategy = inputs.strategy;
     let (mut out, kept) = solve_structures(cfg, dynm, strategy, &o, |structure| {
         let mut prob = match strategy {

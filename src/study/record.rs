@@ -42,7 +42,9 @@ pub struct SolveRecord {
     /// RTLS downrange or DRL altitude, km (the column is named after the strategy's input).
     #[serde(deserialize_with = "nan_or_f64")]
     pub third: f64,
-    /// `optimal`, `infeasible`, `iteration_limit`, `numerical_failure`, `panic`, `time_budget`.
+    /// The verdict: `optimal` (a feasible optimum), `infeasible` (the margin problem
+    /// converged), `unknown` (no solve converged; the reason says why); or one of the batch's
+    /// `panic`, `time_budget`, `no_warm_start`.
     pub status: String,
     /// Why, when not optimal.
     pub reason: String,
@@ -130,6 +132,41 @@ pub struct SolveRecord {
     /// resumed run warm-starts from the same data), not a column of `solutions.csv`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub warm_start: Option<crate::recovery::WarmStart>,
+    /// Where the solve's time went ([`SolveProfile`]); kept in the journal, not a column of
+    /// `solutions.csv` (timings differ from run to run).
+    #[serde(default)]
+    pub profile: SolveProfile,
+}
+
+/// Where the time of one sample's solve went: its NLP solves (counts and the solver's own
+/// timers) and the work around them. Every time in seconds of wall clock.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SolveProfile {
+    /// NLP solves (every structure, restart, refinement pass, lead and margin solve).
+    pub nlp_solves: usize,
+    /// Iterations of all NLP solves.
+    pub iterations: usize,
+    /// Values and first derivatives (forward-mode automatic differentiation computes both
+    /// in one pass), s.
+    pub eval_values_jacobian_s: f64,
+    /// The Hessian of the Lagrangian, s.
+    pub eval_hessian_s: f64,
+    /// Numeric factorisations of the KKT matrix (assembly, equilibration, LDLᵀ), s.
+    pub kkt_factorisation_s: f64,
+    /// Triangular solves with iterative refinement (the SQP: its QP subproblems), s.
+    pub kkt_solves_s: f64,
+    /// Restoration phases (their evaluations and linear algebra included), s.
+    pub restoration_s: f64,
+    /// The rest of the NLP solves (line search bookkeeping, transcription set-up), s.
+    pub nlp_other_s: f64,
+    /// First guesses (guidance-law propagation, problem assembly), s.
+    pub first_guess_s: f64,
+    /// Dormand–Prince re-propagation of the solution (the record's and the refinement's), s.
+    pub repropagation_s: f64,
+    /// Everything else: assessment, orchestration, the record, s.
+    pub orchestration_s: f64,
+    /// The whole solve, s.
+    pub total_s: f64,
 }
 
 /// Margin differences below this are round-off for [`SolveRecord::better_than`], kg.
@@ -171,7 +208,7 @@ impl SolveRecord {
     /// True when the solve converged to an optimum of the main or of the margin problem, so
     /// the margin is a computed value.
     pub fn has_margin(&self) -> bool {
-        self.status == "optimal" && self.margin_kg.is_finite()
+        (self.status == "optimal" || self.status == "infeasible") && self.margin_kg.is_finite()
     }
 
     /// The records of a `solutions.csv` written by [`SolveRecord::csv_header`] /

@@ -81,6 +81,10 @@ pub fn run_strategy(
     if opts.polish_neighbours == 0 {
         opts.polish_neighbours = cfg.solver.polish_neighbours as usize;
     }
+    if cfg.solver.warm_start_tree && opts.warm_tree_centre.is_none() {
+        let nom = crate::meco::MecoInputs::nominal(cfg, strategy);
+        opts.warm_tree_centre = Some([nom.velocity_m_s, nom.fpa_deg, nom.third]);
+    }
     let opts = &opts;
     let (batch, records) = match strategy {
         Strategy::Rtls => {

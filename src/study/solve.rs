@@ -41,7 +41,7 @@ use crate::meco::MecoInputs;
 use crate::recovery::{RecoveryOptions, RecoverySolution};
 
 use super::design::Sample;
-use super::record::{phase_names, SolveRecord, StrategyTag, Tagged};
+use super::record::{phase_names, SolveProfile, SolveRecord, StrategyTag, Tagged};
 
 /// Ranges of the guidance-law parameters the multistart varies: entry-burn start altitude, m,
 /// and landing-burn thrust fraction κ.
@@ -250,8 +250,7 @@ fn better(a: &SolveRecord, b: &SolveRecord) -> bool {
 
 /// The `solutions.csv` row of a recovery solution (inputs are filled in by the caller).
 pub fn record_of(cfg: &Config, sample: &Sample, sol: &RecoverySolution) -> SolveRecord {
-    let status = sol.status.as_str();
-    let mut r = SolveRecord::failed(sample.id, status, "");
+    let mut r = SolveRecord::failed(sample.id, sol.verdict(), "");
     // the shortfall (minimum-MECO-mass) problem solved: a computed, negative margin
     let shortfall = !sol.feasible && sol.min_meco_mass_kg.is_finite();
     if shortfall {
@@ -260,15 +259,14 @@ pub fn record_of(cfg: &Config, sample: &Sample, sol: &RecoverySolution) -> Solve
         r.propellant_kg = sol.propellant_kg;
         r.min_meco_mass_kg = sol.min_meco_mass_kg;
     } else if !sol.feasible {
+        // no verdict: the solver's own status and reason
         r.reason = if sol.status == crate::nlp::Status::Optimal {
-            "converged, but a constraint or the dry-mass floor is not met within tolerance".into()
+            "optimal: converged, but a constraint or the dry-mass floor is not met within \
+             tolerance"
+                .into()
         } else {
-            sol.message.clone()
+            format!("{}: {}", sol.status.as_str(), sol.message)
         };
-        // a failed record of the main problem: only the diagnostics below
-        if sol.status == crate::nlp::Status::Optimal {
-            r.status = "infeasible".into();
-        }
     }
     r.feasible = sol.feasible;
     let m0 = cfg.vehicle.meco_mass_kg;
@@ -282,7 +280,7 @@ pub fn record_of(cfg: &Config, sample: &Sample, sol: &RecoverySolution) -> Solve
         r.margin_kg = sol.landing_mass_kg - dry;
     }
     r.structure = sol
-        .structure
+        .flown_structure()
         .map(|s| s.as_str().to_string())
         .unwrap_or_default();
     // durations by phase name (a vanished entry burn is 0 s)
@@ -309,6 +307,7 @@ pub fn record_of(cfg: &Config, sample: &Sample, sol: &RecoverySolution) -> Solve
     if !sol.feasible && !shortfall {
         // no landing point, no loads: the last iterate of a failed solve is not a trajectory
         r.iterations = sol.iterations as u32;
+        r.profile = profile_of(sol, 0.0);
         return r;
     }
     let td = &sol.touchdown;
@@ -323,6 +322,7 @@ pub fn record_of(cfg: &Config, sample: &Sample, sol: &RecoverySolution) -> Solve
     ) / 1000.0;
     r.iterations = sol.iterations as u32;
     r.boostback_dv_m_s = sol.boostback_dv_m_s;
+    let tv = Instant::now();
     if let Some(s) = &sol.solution {
         r.constraint_violation = s.constraint_violation;
         r.kkt_residual = s.kkt_residual;
@@ -351,7 +351,33 @@ pub fn record_of(cfg: &Config, sample: &Sample, sol: &RecoverySolution) -> Solve
             r.trajectory_csv = t.to_csv();
         }
     }
+    r.profile = profile_of(sol, tv.elapsed().as_secs_f64());
     r
+}
+
+/// The [`SolveProfile`] of a solution whose record's re-propagation took `verify_s`.
+fn profile_of(sol: &RecoverySolution, verify_s: f64) -> SolveProfile {
+    let st = &sol.nlp_stats;
+    let lin_s = st.time_qp_s.max(st.time_factor_s);
+    let nlp_s = st.time_total_s;
+    let eval_s = st.time_eval_s;
+    let total_s = sol.time_s + verify_s;
+    let verify_s = verify_s + sol.verify_time_s;
+    let accounted = nlp_s + sol.guess_time_s + verify_s;
+    SolveProfile {
+        nlp_solves: st.nlp_solves,
+        iterations: st.iterations,
+        eval_values_jacobian_s: (eval_s - st.time_hessian_s).max(0.0),
+        eval_hessian_s: st.time_hessian_s,
+        kkt_factorisation_s: st.time_factor_s,
+        kkt_solves_s: (lin_s - st.time_factor_s).max(0.0),
+        restoration_s: st.time_restoration_s,
+        nlp_other_s: (nlp_s - eval_s - lin_s).max(0.0),
+        first_guess_s: sol.guess_time_s,
+        repropagation_s: verify_s,
+        orchestration_s: (total_s - accounted).max(0.0),
+        total_s,
+    }
 }
 
 /// The `solutions.csv` phase key of a solver phase name ("entry burn" → "entry_burn",
