@@ -239,6 +239,16 @@ pub struct Phase {
     /// constraint; empty: all). E.g. a normalisation ‖u‖² = 1 must hold at the collocation
     /// points only — the interpolant of unit vectors is not one.
     pub path_interior_rows: Vec<bool>,
+    /// Which path constraints are bounded at the phase's first collocation point (one flag per
+    /// path constraint; empty: all). A row that the previous phase already bounds at the same
+    /// (linked) state, or that an event implies, is left free there: two identical active
+    /// rows violate the linear independence of the active constraints (LICQ), which leaves
+    /// their multipliers undetermined and slows the interior-point method down.
+    pub path_rows_first: Vec<bool>,
+    /// Which path constraints are bounded at the phase's last collocation point (as
+    /// `path_rows_first`; e.g. the altitude ≥ 0 row at a touchdown that an event puts at
+    /// altitude 0).
+    pub path_rows_last: Vec<bool>,
     /// Add the continuity constraint x(0) = x_prev(T_prev) (default true; ignored for phase 0;
     /// both phases must have the same nx).
     pub link_to_previous: bool,
@@ -276,6 +286,8 @@ impl Phase {
             path_at_midpoints: true,
             path_interior_fractions: Vec::new(),
             path_interior_rows: Vec::new(),
+            path_rows_first: Vec::new(),
+            path_rows_last: Vec::new(),
             link_to_previous: true,
             dynamics,
         }

@@ -286,6 +286,17 @@ impl<'a> Transcription<'a> {
                     ph.path_interior_rows.len()
                 ))));
             }
+            for (what, flags) in [
+                ("path_rows_first", &ph.path_rows_first),
+                ("path_rows_last", &ph.path_rows_last),
+            ] {
+                if !flags.is_empty() && flags.len() != np {
+                    return Err(OcpError::Invalid(name(&format!(
+                        "{what} has {} flags for {np} path constraints",
+                        flags.len()
+                    ))));
+                }
+            }
             let qrows: Vec<usize> = (0..np)
                 .filter(|&i| ph.path_interior_rows.get(i).copied().unwrap_or(true))
                 .collect();
@@ -1193,10 +1204,18 @@ impl Nlp for Transcription<'_> {
         upper.iter_mut().for_each(|v| *v = 0.0);
         for (p, l) in self.layout.iter().enumerate() {
             let ph = &self.ocp.phases[p];
-            for pi in 0..l.path_pts.len() {
+            for (pi, &j) in l.path_pts.iter().enumerate() {
                 for i in 0..l.np {
-                    lower[l.path_row + pi * l.np + i] = ph.path_lower[i] / ph.path_scale[i];
-                    upper[l.path_row + pi * l.np + i] = ph.path_upper[i] / ph.path_scale[i];
+                    // a row left free at the first or last point (Phase::path_rows_first/last)
+                    let free = (j == 0 && !ph.path_rows_first.get(i).copied().unwrap_or(true))
+                        || (j + 1 == l.npts && !ph.path_rows_last.get(i).copied().unwrap_or(true));
+                    let (lo, hi) = if free {
+                        (f64::NEG_INFINITY, f64::INFINITY)
+                    } else {
+                        (ph.path_lower[i], ph.path_upper[i])
+                    };
+                    lower[l.path_row + pi * l.np + i] = lo / ph.path_scale[i];
+                    upper[l.path_row + pi * l.np + i] = hi / ph.path_scale[i];
                 }
             }
             let nq = l.qrows.len();

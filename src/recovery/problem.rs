@@ -33,7 +33,7 @@ use crate::ocp::{
 };
 
 use super::options::RecoveryOptions;
-use super::phase::{AttitudeMode, RecoveryPhase};
+use super::phase::{AttitudeMode, PathRow, RecoveryPhase};
 use super::solution::Structure;
 
 /// Name of the entry-burn phase in both strategies' problems.
@@ -222,6 +222,9 @@ pub(crate) fn assemble(
         ph.path_lower = lo;
         ph.path_upper = hi;
         ph.path_scale = sc;
+        let (first, last) = boundary_rows(&phases, k);
+        ph.path_rows_first = first;
+        ph.path_rows_last = last;
         let d_scale = if opts.duration_scale_s > 0.0 {
             opts.duration_scale_s
         } else {
@@ -273,6 +276,39 @@ pub(crate) fn assemble(
         phases,
         pad_ecef_m,
     }
+}
+
+/// The path rows of phase `k` of `phases` bounded at its first and last collocation points
+/// ([`crate::ocp::Phase::path_rows_first`], `path_rows_last`): at the first point of a phase
+/// after one with the same rows, the rows that depend on the state alone (altitude, dynamic
+/// pressure, heat flux) are left free, since the previous phase bounds them at the same
+/// linked state; at the touchdown (the last point of the last phase) the altitude row and the
+/// angle-of-attack row are left free, since the touchdown event implies them (altitude 0 or
+/// the pad; v_f = −v_td r̂_f makes α the attitude's angle from the vertical, within the 5°
+/// cone, inside every α limit). Identical active rows would violate LICQ.
+fn boundary_rows(phases: &[RecoveryPhase], k: usize) -> (Vec<bool>, Vec<bool>) {
+    let rows = phases[k].rows();
+    let first = match k.checked_sub(1).map(|p| phases[p].rows()) {
+        Some(prev) => rows
+            .iter()
+            .map(|r| {
+                let state_only = matches!(
+                    r,
+                    PathRow::Altitude | PathRow::DynamicPressure | PathRow::HeatFlux
+                );
+                !(state_only && prev.contains(r))
+            })
+            .collect(),
+        None => Vec::new(),
+    };
+    let last = if k + 1 == phases.len() {
+        rows.iter()
+            .map(|r| !matches!(r, PathRow::Altitude | PathRow::CosAoa))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    (first, last)
 }
 
 /// Bounds the load rows of `rp` (and its angle-of-attack row when `aoa`) also at the quarters
