@@ -131,6 +131,7 @@ fn malformed_warm_starts_are_errors() {
         strategy: Strategy::Drl,
         structure: Structure::WithEntryBurn,
         phases: vec![phase(0), phase(4), phase(3)],
+        multipliers: None,
     };
     // three phases for the four-phase structure
     let a = drl(1900.0, 50.0, 85.0);

@@ -286,6 +286,7 @@ fn vertical_problem(dyn_: &RecoveryDynamics, p: &Vertical, segments: usize) -> (
             ),
         ],
         parameters: vec![],
+        multipliers: None,
     };
     (ocp, guess)
 }
@@ -527,6 +528,7 @@ impl Landing3d {
         let guess = OcpGuess {
             phases: vec![PhaseGuess::linear(t_g, &x0, &x1, &u, &u)],
             parameters: vec![],
+            multipliers: None,
         };
         (ocp, guess)
     }

@@ -361,6 +361,7 @@ fn min_mass_problem(
             ),
         ],
         parameters: vec![m0],
+        multipliers: None,
     };
     (problem, guess)
 }

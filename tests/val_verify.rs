@@ -130,6 +130,7 @@ fn solve_two_phase(n: usize) -> OcpSolution {
     let guess = OcpGuess {
         phases: guesses,
         parameters: vec![],
+        multipliers: None,
     };
     let sol = ocp::solve(&problem, &guess, &SqpSettings::default()).unwrap();
     assert_eq!(sol.status, Status::Optimal, "{}", sol.message);

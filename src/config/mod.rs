@@ -583,7 +583,7 @@ pub struct SolverConfig {
     pub mesh_refinements: u32,
     /// Largest re-propagated load violation `peak/limit − 1` left unrefined.
     pub refine_violation_fraction: f64,
-    /// SQP iteration limit.
+    /// Iteration limit of one NLP solve (interior point or SQP).
     pub max_iterations: u32,
     /// Scaled KKT tolerance.
     pub kkt_tolerance: f64,
@@ -640,7 +640,7 @@ impl Default for SolverConfig {
             aero_coast_segments: 24,
             mesh_refinements: 3,
             refine_violation_fraction: 0.001,
-            max_iterations: 200,
+            max_iterations: 500,
             kkt_tolerance: 1e-6,
             multistarts: 6,
             starts_per_sample: 1,

@@ -121,6 +121,11 @@ pub struct IpmSettings {
     /// every bound's complementarity then equals μ₀ from the first iteration, so the iterates
     /// need not first shrink z by orders of magnitude. Default false.
     pub bound_mult_central: bool,
+    /// Start from these multipliers (of an NLP with the same layout; ignored when the lengths
+    /// differ) instead of the least-squares estimate of λ: a primal-dual warm start. The
+    /// bound multipliers of variables and slacks are the given ones where a bound is active,
+    /// raised to the central value μ₀/distance where that is larger. Default none.
+    pub warm_multipliers: Option<super::WarmMultipliers>,
     /// Maximum number of second-order corrections per iteration. Default 4.
     pub max_soc: usize,
     /// Floor of the constraint regularisation δ_c on equality rows (removed again by iterative
@@ -151,6 +156,7 @@ impl Default for IpmSettings {
             bound_frac: 1e-2,
             bound_mult_init: 1.0,
             bound_mult_central: false,
+            warm_multipliers: None,
             max_soc: 4,
             constraint_regularisation: 1e-6,
             bound_relax_factor: 1e-8,
@@ -192,6 +198,9 @@ const DC_BAR: f64 = 1e-8;
 /// Iterations with a wrong-inertia δ_w = 0 trial after which that trial is skipped (IPOPT's
 /// `degen_iters_max`).
 const DEGEN_ITERS: usize = 3;
+/// A given bound multiplier above this marks its bound active in
+/// [`IpmSettings::warm_multipliers`].
+const WARM_MULT_FLOOR: f64 = 1e-10;
 /// Largest initial bound multiplier of [`IpmSettings::bound_mult_central`].
 const Z_CENTRAL_MAX: f64 = 1e3;
 const NONE: usize = usize::MAX;
@@ -1013,6 +1022,39 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
     }
 
     /// Least-squares constraint multipliers (36); 0 when large or on failure.
+    /// The given multipliers as the starting duals ([`IpmSettings::warm_multipliers`]): λ as
+    /// given (0 on free rows), and each bound multiplier the larger of the given one and the
+    /// central value already set; a slack's bound multipliers from its row's λ
+    /// (z_u − z_l = λ at a stationary point).
+    fn warm_duals(&mut self, w: &super::WarmMultipliers) {
+        let nx = self.d.nx;
+        for (i, r) in self.d.rows.iter().enumerate() {
+            self.lam[i] = if *r == Row::Free {
+                0.0
+            } else {
+                w.constraints[i]
+            };
+        }
+        let mut given = vec![0.0; self.d.nv];
+        for (q, &j) in self.d.free.iter().enumerate() {
+            given[q] = w.bounds[j];
+        }
+        for (k, &r) in self.d.slack_row.iter().enumerate() {
+            given[nx + k] = self.lam[r];
+        }
+        // an active bound (a multiplier of its side) keeps the given multiplier; the
+        // others keep the starting value already set
+        let floor = WARM_MULT_FLOOR;
+        for (j, &g) in given.iter().enumerate() {
+            if self.d.has_lo(j) && -g > floor && g.is_finite() {
+                self.zl[j] = -g;
+            }
+            if self.d.has_hi(j) && g > floor && g.is_finite() {
+                self.zu[j] = g;
+            }
+        }
+    }
+
     fn ls_multipliers(&mut self) {
         let (nx, m) = (self.d.nx, self.d.m);
         if m == 0 {
@@ -1451,7 +1493,14 @@ impl IpmSolver {
                 s.zu[j] = z0(s.d.hi[j] - s.v[j]);
             }
         }
-        s.ls_multipliers();
+        let warm = st
+            .warm_multipliers
+            .as_ref()
+            .filter(|w| w.constraints.len() == m && w.bounds.len() == n);
+        match warm {
+            Some(w) => s.warm_duals(w),
+            None => s.ls_multipliers(),
+        }
         if !s.eval_hessian() {
             return s.finish(
                 Status::NumericalFailure,

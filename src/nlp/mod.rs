@@ -26,7 +26,7 @@ mod sqp;
 pub use ipm::{IpmSettings, IpmSolver};
 pub use problem::{EvalError, HessianBlockShape, Nlp, SocConstraint};
 pub use settings::{Convexification, NlpMethod, SqpSettings};
-pub use solution::{NlpSolution, SolveStats, Status};
+pub use solution::{NlpSolution, SolveStats, Status, WarmMultipliers};
 pub use sqp::SqpSolver;
 
 /// Errors for malformed problems (numerical outcomes are a [`Status`], never an error).

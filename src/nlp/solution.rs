@@ -93,6 +93,36 @@ impl SolveStats {
     }
 }
 
+/// The multipliers of a solution of an NLP with the same layout (variables and constraint
+/// rows), to start a solve from ([`crate::nlp::IpmSettings::warm_multipliers`]): a
+/// primal-dual warm start. Conventions of [`NlpSolution`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WarmMultipliers {
+    /// Constraint multipliers λ (length m).
+    pub constraints: Vec<f64>,
+    /// Bound multipliers z = z_u − z_l (length n).
+    pub bounds: Vec<f64>,
+    /// The barrier parameter μ the multipliers belong to (the solve's final one; 0 when not
+    /// known).
+    #[serde(default)]
+    pub barrier: f64,
+}
+
+impl WarmMultipliers {
+    /// The multipliers of a solution.
+    pub fn of(sol: &NlpSolution) -> Self {
+        Self {
+            constraints: sol.multipliers.clone(),
+            bounds: sol.bound_multipliers.clone(),
+            barrier: if sol.penalty.is_finite() && sol.penalty > 0.0 {
+                sol.penalty
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
 /// Result of [`crate::nlp::SqpSolver::solve`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct NlpSolution {

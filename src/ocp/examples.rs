@@ -253,6 +253,7 @@ impl VerticalLanding {
         OcpGuess {
             phases,
             parameters: vec![],
+            multipliers: None,
         }
     }
 }
@@ -344,6 +345,7 @@ pub fn brachistochrone(
             &[theta],
         )],
         parameters: vec![],
+        multipliers: None,
     };
     (ocp, guess)
 }
@@ -611,6 +613,7 @@ pub fn landing_3d_four_phase(segments: &[usize; 4]) -> (Ocp, OcpGuess) {
         OcpGuess {
             phases: gp,
             parameters: vec![],
+            multipliers: None,
         },
     )
 }

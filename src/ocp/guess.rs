@@ -89,4 +89,8 @@ pub struct OcpGuess {
     pub phases: Vec<PhaseGuess>,
     /// Static parameter values.
     pub parameters: Vec<f64>,
+    /// The NLP multipliers of the solution this guess comes from, for a primal-dual warm
+    /// start of a problem with the same transcription layout (used by the interior-point
+    /// method with [`crate::nlp::SqpSettings::warm_start`], ignored when the layout differs).
+    pub multipliers: Option<crate::nlp::WarmMultipliers>,
 }

@@ -47,12 +47,21 @@ pub enum OcpError {
 /// Result type of the optimal-control layer.
 pub type Result<T> = std::result::Result<T, OcpError>;
 
+/// The smallest initial barrier parameter of a primal-dual warm start (measured on the quick
+/// study along the warm-start tree: 1e-5 and 1e-6 within 15 % of each other in time; from
+/// the DRL nominal optimum itself 16 and 8 iterations).
+const WARM_DUAL_MU_MIN: f64 = 1e-5;
+
 /// Transcribes and solves `ocp` from `guess`. Numerical outcomes (including failures) are in
 /// the solution's status; errors are returned only for malformed input.
 ///
 /// The NLP solver is chosen by `settings.method`; the interior-point method takes the
 /// iteration limit, `tol_optimality` (its scaled KKT tolerance), `tol_feasibility`, `verbose`
-/// and `deadline` from `settings`, the rest of its settings at their defaults.
+/// and `deadline` from `settings`, the rest of its settings at their defaults. With
+/// `settings.warm_start` it starts from a small barrier (μ₀ = 1e-4, bound pushes 1e-5), and
+/// from the guess's multipliers when they fit the transcription (a primal-dual warm start,
+/// μ₀ = the barrier they belong to, at least 1e-5).
+
 pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpSolution> {
     let mut tr = Transcription::new(ocp)?;
     let x0 = tr.initial_point(guess)?;
@@ -72,6 +81,13 @@ pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpS
                 ipm.bound_push = 1e-5;
                 ipm.bound_frac = 1e-5;
                 ipm.bound_mult_central = settings.central_bound_multipliers;
+                // a primal-dual warm start: the barrier near the one the multipliers belong to
+                // (from μ₀ = 1e-4 they are far off the central path: 95 instead of 8 iterations
+                // re-solving the DRL nominal optimum from itself)
+                ipm.warm_multipliers = guess.multipliers.clone();
+                if let Some(w) = &ipm.warm_multipliers {
+                    ipm.mu_init = w.barrier.max(WARM_DUAL_MU_MIN).min(ipm.mu_init);
+                }
             }
             IpmSolver::new(ipm).solve(&mut tr, &x0)?
         }

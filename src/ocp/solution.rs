@@ -162,6 +162,7 @@ impl OcpSolution {
                 })
                 .collect(),
             parameters: self.parameters.clone(),
+            multipliers: Some(crate::nlp::WarmMultipliers::of(&self.nlp)),
         }
     }
 }

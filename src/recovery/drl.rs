@@ -34,7 +34,7 @@
 //! interior-point warm-start settings ([`DrlOptions::guess_barrier_small`]: the problem has
 //! several local optima and a cold start's first steps leave the basin of the guess); when
 //! nothing ends feasible nor with a computed margin, once more from the cold settings, the
-//! better kept. A solve stopped at the iteration limit is warm-started from its last iterate
+//! better kept. A solve ended by a numerical failure is warm-started from its last iterate
 //! ([`DrlOptions::warm_restarts`]).
 
 use std::sync::Arc;

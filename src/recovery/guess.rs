@@ -537,6 +537,7 @@ impl GuidedTrajectory {
         OcpGuess {
             phases: out,
             parameters: vec![],
+            multipliers: None,
         }
     }
 
@@ -577,6 +578,7 @@ impl GuidedTrajectory {
                 Self::phase_guess(&self.phases[3], &phases[2]),
             ],
             parameters: vec![],
+            multipliers: None,
         }
     }
 }

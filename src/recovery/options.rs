@@ -33,8 +33,8 @@ pub struct RecoveryOptions {
     /// The solver minimises −m_f / objective_scale_kg (default 1000 kg: an objective of
     /// order one, like the scaled mass).
     pub objective_scale_kg: f64,
-    /// Warm restarts from the last iterate after an iteration limit or a numerical failure
-    /// (default 2).
+    /// Warm restarts from the last iterate after a numerical failure (the SQP: also after an
+    /// iteration limit; default 2).
     pub warm_restarts: usize,
     /// Solve the minimum-MECO-mass problem when no structure is feasible (SPEC §3, the
     /// feasibility margin; default true).

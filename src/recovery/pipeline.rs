@@ -31,11 +31,13 @@ use super::options::RecoveryOptions;
 use super::problem::RecoveryProblem;
 use super::solution::{Attempt, RecoverySolution, Result, Structure};
 
-/// Solves a problem from its guess; when the solver stops at the iteration limit or with a
-/// numerical failure, it is warm-started from its last iterate up to `opts.warm_restarts`
-/// times (the interior point with its warm-start settings; for the SQP a restart resets the
-/// trust region and the penalty). A solve stopped by the time budget is not restarted.
-/// Iterations and times add up.
+/// Solves a problem from its guess; when the solver stops with a numerical failure (the SQP:
+/// also at the iteration limit), it is warm-started from its last iterate up to
+/// `opts.warm_restarts` times (the interior point with its warm-start settings; for the SQP a
+/// restart resets the trust region and the penalty, which its slow end game benefits from).
+/// An interior point at its iteration limit is not restarted: from the same iterate it stalls
+/// again (measured: DRL 1741 m/s, 58.6°, 87.5 km, three times 500 iterations). A solve
+/// stopped by the time budget is not restarted. Iterations and times add up.
 ///
 /// With `sqp_lead` > 0 and the interior-point method chosen, that many Sℓ1QP iterations run
 /// first and the interior-point method starts from their last iterate (when it is finite):
@@ -76,12 +78,14 @@ pub(crate) fn solve_with_restarts(
     let mut warm = opts.sqp.clone();
     warm.warm_start = true;
     warm.central_bound_multipliers = true;
+    let sqp = opts.sqp.method == crate::nlp::NlpMethod::Sqp;
     for _ in 0..opts.warm_restarts {
-        if !matches!(
-            sol.status,
-            Status::IterationLimit | Status::NumericalFailure
-        ) || sol.message.contains("time budget")
-        {
+        let restart = match sol.status {
+            Status::NumericalFailure => true,
+            Status::IterationLimit => sqp,
+            _ => false,
+        };
+        if !restart || sol.message.contains("time budget") {
             break;
         }
         let mut next = ocp::solve(&prob.ocp, &sol.to_guess(), &warm)?;

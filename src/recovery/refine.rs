@@ -153,6 +153,7 @@ pub fn guess_on_meshes(sol: &OcpSolution, meshes: &[Vec<f64>]) -> OcpGuess {
     OcpGuess {
         phases,
         parameters: sol.parameters.clone(),
+        multipliers: None,
     }
 }
 

@@ -88,6 +88,10 @@ pub struct WarmStart {
     pub structure: Structure,
     /// Its phases, in order.
     pub phases: Vec<WarmPhase>,
+    /// The NLP multipliers of the solution, for a primal-dual warm start of a problem on the
+    /// same mesh ([`crate::ocp::OcpGuess::multipliers`]; absent in journals of older versions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multipliers: Option<crate::nlp::WarmMultipliers>,
 }
 
 /// A warm start that does not fit its problem: a guess error of the transcription's kind.
@@ -136,7 +140,8 @@ impl WarmStart {
         let guess = s.to_guess();
         let phases: Vec<WarmPhase> = guess
             .phases
-            .into_iter()
+            .iter()
+            .cloned()
             .map(|p| WarmPhase {
                 duration_s: p.duration,
                 tau: p.tau,
@@ -144,10 +149,14 @@ impl WarmStart {
                 controls: p.controls,
             })
             .collect();
+        let multipliers = guess
+            .multipliers
+            .filter(|m| m.constraints.iter().chain(&m.bounds).all(|v| v.is_finite()));
         let w = Self {
             strategy: sol.strategy,
             structure,
             phases,
+            multipliers,
         };
         w.check().ok()?;
         Some(w)
@@ -236,6 +245,7 @@ impl WarmStart {
         Ok(OcpGuess {
             phases,
             parameters: vec![],
+            multipliers: self.multipliers.clone(),
         })
     }
 
@@ -340,6 +350,7 @@ mod tests {
             strategy: Strategy::Drl,
             structure: Structure::WithoutEntryBurn,
             phases: vec![phase(5, 0, 0.0), phase(5, 3, 4.0), phase(5, 4, 8.0)],
+            multipliers: None,
         }
     }
 
