@@ -10,11 +10,10 @@ use mecomap::meco::MecoInputs;
 use mecomap::nlp::Status;
 use mecomap::recovery::solve_drl;
 
-/// Expensive (two structures, ~250 SQP iterations: ~35 s in release on a shared 2-core
-/// machine, several times that in debug): run with
-/// `cargo test --release --test suite recovery_drl -- --ignored`.
+/// In the default suite (one NLP from the guidance law and a refinement pass: a few seconds in
+/// release). The landing mass is the one of `results/paper/nominal.json`, the nominal solves
+/// of the curated study's code (within 0.5 kg: [`paper_nominal_landing_mass_kg`]).
 #[test]
-#[ignore = "expensive: ~35 s in release"]
 fn nominal_drl_solves_to_a_feasible_optimum() {
     let cfg = Config::default();
     let inputs = MecoInputs {
@@ -60,6 +59,23 @@ fn nominal_drl_solves_to_a_feasible_optimum() {
         "{}",
         sol.landing_mass_kg
     );
+    let want = paper_nominal_landing_mass_kg(Strategy::Drl);
+    assert!(
+        (sol.landing_mass_kg - want).abs() <= 0.5,
+        "DRL nominal {:.3} kg against {want:.3} kg in results/paper/nominal.json",
+        sol.landing_mass_kg
+    );
+}
+
+/// The nominal landing mass of `strategy` in `results/paper/nominal.json` (`mecomap solve
+/// --json` of the nominal conditions with the code that produced `results/paper`), kg.
+pub fn paper_nominal_landing_mass_kg(strategy: Strategy) -> f64 {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results/paper/nominal.json");
+    let text = std::fs::read_to_string(&path).expect("results/paper/nominal.json");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("nominal.json is JSON");
+    let rec = &v[strategy.name()];
+    assert_eq!(rec["status"], "optimal", "{}: {rec}", path.display());
+    rec["landing_mass_kg"].as_f64().expect("landing_mass_kg")
 }
 
 #[test]

@@ -20,11 +20,9 @@ fn nominal() -> MecoInputs {
     }
 }
 
-/// Expensive (two structures of five and four phases, ~1000 SQP iterations in all: ~100 s in
-/// release on a shared 2-core machine, several times that in debug): run with
-/// `cargo test --release --test suite recovery_rtls -- --ignored`.
+/// In the default suite (one NLP from the guidance law and the refinement passes: about 15 s in
+/// release). The landing mass is the one of `results/paper/nominal.json` within 0.5 kg.
 #[test]
-#[ignore = "expensive: ~100 s in release"]
 fn nominal_rtls_solves_to_a_feasible_optimum_on_the_pad() {
     let cfg = Config::default();
     let inputs = nominal();
@@ -48,11 +46,16 @@ fn nominal_rtls_solves_to_a_feasible_optimum_on_the_pad() {
     );
     assert_eq!(sol.status, Status::Optimal, "{}", sol.message);
     assert!(sol.feasible);
-    // no entry burn: the with-entry-burn optimum holds its burn at the 1 s minimum (1571.47 kg),
-    // and without it the stage lands 6.3 kg heavier (1577.7 kg; measured, session 8)
+    // no entry burn: the burn's phase vanishes (a 1 s burn would cost about 6 kg)
     assert_eq!(
-        sol.structure,
+        sol.flown_structure(),
         Some(mecomap::recovery::Structure::WithoutEntryBurn)
+    );
+    let want = super::recovery_drl::paper_nominal_landing_mass_kg(Strategy::Rtls);
+    assert!(
+        (sol.landing_mass_kg - want).abs() <= 0.5,
+        "RTLS nominal {:.3} kg against {want:.3} kg in results/paper/nominal.json",
+        sol.landing_mass_kg
     );
     let c = &cfg.constraints;
     assert!(

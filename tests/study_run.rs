@@ -3,6 +3,8 @@
 //! * `micro_study_runs_resumes_and_maps` (default suite): a six-sample DRL study with a coarse
 //!   transcription (4 segments per phase), through `run`, a second `run` into the same folder
 //!   (resume: nothing solved again), `fit` and `map`.
+//! * `one_and_two_workers_give_identical_results` (default suite): the micro study with one
+//!   and with two workers, identical rows.
 //! * The `configs/quick.toml` studies (both strategies, ~40 solves, minutes in release) are
 //!   `#[ignore]`d: `cargo test --release --test suite study_run -- --ignored`.
 
@@ -211,6 +213,39 @@ fn micro_study_runs_resumes_and_maps() {
                 .unwrap();
         assert_eq!(js["claims"].as_array().unwrap().len(), 13);
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Issue #17: the results do not depend on the number of workers. The micro study (its first
+/// round along the warm-start tree, each sample from its parent's solution) solved with one
+/// worker and with two gives the same `solutions.csv` rows (timing and reason columns aside)
+/// and the same journal records but for their timings.
+#[test]
+fn one_and_two_workers_give_identical_results() {
+    let dir = tmp("workers");
+    let cfg = dir.join("micro.toml");
+    std::fs::write(&cfg, MICRO).unwrap();
+    let mut rows = Vec::new();
+    for jobs in ["1", "2"] {
+        let out = dir.join(format!("jobs{jobs}"));
+        let (c, o, e) = mecomap(&[
+            "run",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            jobs,
+        ]);
+        assert_eq!(c, 0, "{o}\n{e}");
+        rows.push(solution_rows(&out.join("drl")));
+    }
+    assert_eq!(rows[0].len(), 6);
+    assert!(
+        rows[0].iter().filter(|r| r.contains(",optimal,")).count() >= 3,
+        "{:?}",
+        rows[0]
+    );
+    assert_eq!(rows[0], rows[1], "1 and 2 workers differ");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

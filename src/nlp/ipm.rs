@@ -30,10 +30,13 @@
 //! dz_u = μ/(u−v) − z_u + Σ_u dv.
 //!
 //! The matrix is equilibrated (symmetric Ruiz scaling, a congruence that keeps the inertia) and
-//! factorised by clarabel's QDLDL: static AMD ordering computed once per solve (with every
-//! constraint row that AMD would pivot before all of its variables deferred to just after its
-//! first variable, so that no row pivot is the bare −δ_c), numeric refactorisation per
-//! iteration, dynamic regularisation disabled so that the inertia count is honest. Because the
+//! factorised by clarabel's QDLDL: static AMD ordering computed once per solve (optionally with
+//! every constraint row that AMD would pivot before all of its variables deferred to just after
+//! its first variable, so that no row pivot is the bare −δ_c:
+//! [`IpmSettings::defer_constraint_pivots`]), numeric refactorisation per iteration, dynamic
+//! regularisation disabled so that the inertia count is honest. After the degenerate-Hessian
+//! heuristic of IPOPT (below) and one equilibration per Newton iteration, the recovery problems
+//! need about 1.5 factorisations per iteration. Because the
 //! pivot order is static (no Bunch–Kaufman pivoting as in MA27/MA57), a floor
 //! `constraint_regularisation` is added to δ_c on every constraint row (slack rows whose slack
 //! sits at a bound behave like equality rows); iterative refinement against the matrix without
@@ -42,9 +45,11 @@
 //! (δ_w escalating to 1e2–1e5 on a Hessian whose most negative eigenvalue is ≈ −2), 1e-6 works.
 //!
 //! **Inertia correction (§3.1, Algorithm IC).** Too many negative pivots raise δ_w (first 1e-4,
-//! then ×100; or from a third of the last value, then ×8); too few negative pivots
-//! (rank-deficient constraints) or a zero pivot raise δ_c (1e-8 μ^¼, then ×10 up to 1e-2), until
-//! the matrix has exactly n_x positive and m negative pivots. A solve whose refined residual
+//! then ×100; or from a third of the last value, then ×8; after 3 consecutive iterations whose
+//! δ_w = 0 trial had the wrong inertia, that trial is skipped: IPOPT's degenerate-Hessian
+//! rule); too few negative pivots (rank-deficient constraints) or a zero pivot raise δ_c
+//! (1e-8 μ^¼, then ×10 up to 1e-2), until the matrix has exactly n_x positive and m negative
+//! pivots. A solve whose refined residual
 //! stays above 1e-3 (relative) is retried with a larger δ_w.
 //!
 //! **Line search (§2.2–2.4).** Fraction-to-boundary rule τ = max(0.99, 1 − μ) (15) for the
@@ -138,6 +143,13 @@ pub struct IpmSettings {
     pub bound_relax_factor: f64,
     /// Maximum iterations of one restoration phase. Default 100.
     pub max_restoration_iterations: usize,
+    /// Defer every constraint row that the AMD ordering pivots before all of its variables to
+    /// just after its first variable (so that no pivot is the bare −δ_c). Default false: the
+    /// plain AMD order. Measured on the recovery problems (DRL nominal, KKT dimension 3201,
+    /// 61 459 entries): the deferral fills L to 100 284 entries, plain AMD to 62 244; on the
+    /// quick study plain AMD solved RTLS in 49.9 s instead of 102.5 s, and DRL in 270 s
+    /// instead of 345 s, every sample feasible with both.
+    pub defer_constraint_pivots: bool,
     /// Print one line per iteration to stderr. Default false.
     pub verbose: bool,
     /// Wall-clock deadline: a solve still running at this instant stops with
@@ -161,6 +173,7 @@ impl Default for IpmSettings {
             constraint_regularisation: 1e-6,
             bound_relax_factor: 1e-8,
             max_restoration_iterations: 100,
+            defer_constraint_pivots: false,
             verbose: false,
             deadline: None,
         }
@@ -269,7 +282,7 @@ struct Kkt {
 }
 
 impl Kkt {
-    fn new(d: &Data) -> std::result::Result<Self, String> {
+    fn new(d: &Data, defer: bool, verbose: bool) -> std::result::Result<Self, String> {
         let nx = d.nx;
         let dim = nx + d.m;
         let mut entries: Vec<(usize, usize)> = (0..dim).map(|i| (i, i)).collect();
@@ -348,8 +361,8 @@ impl Kkt {
         let amd = QDLDLFactorisation::new(&csc, Some(opts.clone()))
             .map_err(|e| format!("KKT symbolic factorisation failed: {e}"))?;
         // Static pivoting: a constraint row pivoted before any of its variables has the pivot
-        // −δ_c, whose tiny size amplifies rounding errors; such rows are deferred to just after
-        // their first variable in the AMD order.
+        // −δ_c, whose tiny size amplifies rounding errors; with `defer` such rows are deferred
+        // to just after their first variable in the AMD order.
         let mut row_vars: Vec<Vec<usize>> = vec![Vec::new(); dim - nx];
         let mut var_rows: Vec<Vec<usize>> = vec![Vec::new(); nx];
         for c in nx..dim {
@@ -382,11 +395,19 @@ impl Kkt {
             }
         }
         let opts = QDLDLSettings {
-            perm: Some(perm),
+            perm: Some(if defer { perm } else { amd.perm.clone() }),
             ..opts
         };
         let fact = QDLDLFactorisation::new(&csc, Some(opts))
             .map_err(|e| format!("KKT symbolic factorisation failed: {e}"))?;
+        if verbose {
+            eprintln!(
+                "KKT dim {dim}, nnz(K) {}, nnz(L) {} (plain AMD {})",
+                csc.nnz(),
+                fact.nnzL(),
+                amd.nnzL()
+            );
+        }
         Ok(Self {
             dim,
             nx,
@@ -1421,7 +1442,7 @@ impl IpmSolver {
             }
             return Ok(sol);
         }
-        let kkt = match Kkt::new(&d) {
+        let kkt = match Kkt::new(&d, st.defer_constraint_pivots, st.verbose) {
             Ok(k) => k,
             Err(msg) => {
                 return Ok(simple_result(Status::NumericalFailure, msg, x, m, t_start));

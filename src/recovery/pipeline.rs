@@ -14,9 +14,11 @@
 //! problem, solved from its own guidance-law guess; the better result is kept.
 //!
 //! **Verdicts.** A feasible optimum is never replaced by the margin problem's result. The
-//! margin problem runs only when no structure ends feasible, and "infeasible" is the verdict
-//! only when it converged ([`super::margin`]); a solve that converged to nothing has a status
-//! other than `optimal` and its reason, never a verdict about the vehicle.
+//! margin problem runs only when no structure ends feasible and the kept solve reported local
+//! infeasibility, converged outside a tolerance, or its last iterate lands within 10 % of the
+//! propellant budget above the dry mass; "infeasible" is the verdict only when
+//! it converged ([`super::margin`]); a solve that converged to nothing has a status other than
+//! `optimal` and its reason, never a verdict about the vehicle.
 
 use std::time::Instant;
 
@@ -99,6 +101,10 @@ pub(crate) fn solve_with_restarts(
 /// A problem with its solution and assessment.
 type Solved = (RecoveryProblem, OcpSolution, Assessment);
 
+/// The margin problem follows a failed main solve whose last iterate lands within this
+/// fraction of the propellant budget above the dry mass (or that reported infeasibility).
+const MARGIN_PROBLEM_BUDGET_FRACTION: f64 = 0.1;
+
 /// Solves every structure of `opts.structures` (each built by `build`, which propagates its
 /// first guess and may fail with a message), keeps the better (feasible first, then optimal,
 /// then the heavier landing mass), refines its mesh when it is feasible, and solves the margin
@@ -137,7 +143,18 @@ pub(crate) fn solve_structures(
         out.nlp_stats.add(&at.stats);
     }
     let mut kept = prob;
-    if !out.feasible && opts.margin_problem {
+    // the margin problem where the main problem reported local infeasibility, or its last
+    // iterate lands near the dry mass: after an iteration limit or a numerical failure far
+    // from it nothing says the vehicle cannot land (the retries try other first guesses),
+    // and the margin problem's two NLPs from the same start rarely converge either
+    let dry = cfg.vehicle.dry_mass_kg;
+    let near_dry = out.landing_mass_kg
+        <= dry + MARGIN_PROBLEM_BUDGET_FRACTION * (cfg.vehicle.meco_mass_kg - dry);
+    let infeasible = out.status == Status::Infeasible
+        || (out.status == Status::Optimal && !out.feasible)
+        || !out.landing_mass_kg.is_finite()
+        || near_dry;
+    if !out.feasible && opts.margin_problem && infeasible {
         if let Some(p) = margin_verdict(cfg, dynm, opts, &each.tried, &mut out) {
             kept = p;
         }
