@@ -83,6 +83,9 @@ pub struct SqpSettings {
     /// ([`crate::nlp::IpmSettings::bound_mult_central`]). Not for a first guess of a guidance
     /// law: there the cold multipliers converge faster. Default false.
     pub central_bound_multipliers: bool,
+    /// With `warm_start`: the interior point's initial barrier parameter μ₀ (without warm
+    /// multipliers). Default 1e-4.
+    pub warm_start_mu: f64,
 }
 
 impl Default for SqpSettings {
@@ -109,6 +112,7 @@ impl Default for SqpSettings {
             method: NlpMethod::Sqp,
             warm_start: false,
             central_bound_multipliers: false,
+            warm_start_mu: 1e-4,
         }
     }
 }

@@ -77,7 +77,7 @@ pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpS
                 ..IpmSettings::default()
             };
             if settings.warm_start {
-                ipm.mu_init = 1e-4;
+                ipm.mu_init = settings.warm_start_mu;
                 ipm.bound_push = 1e-5;
                 ipm.bound_frac = 1e-5;
                 ipm.bound_mult_central = settings.central_bound_multipliers;

@@ -33,8 +33,9 @@
 //! problem is then solved again on the new mesh (the [`crate::ocp::Phase::mesh`] fractions)
 //! from the previous optimum ([`guess_on_meshes`]) by the interior-point method with its
 //! warm-start settings (μ₀ = 1e-4, [`crate::nlp::SqpSettings::warm_start`]); when that does not
-//! end feasible, once more with [`RecoveryOptions::refine_sqp_iterations`] Sℓ1QP iterations
-//! (default 10) first and the interior-point method from their iterate. Measured on the RTLS nominal case (+6.33 %
+//! end feasible, once more from μ₀ = 1e-2, and then with
+//! [`RecoveryOptions::refine_sqp_iterations`] Sℓ1QP iterations (default 10) first and the
+//! interior-point method from their iterate. Measured on the RTLS nominal case (+6.33 %
 //! before refinement): the interior-point method alone, cold or warm, ended locally
 //! infeasible on the α rows of the split glide segments; the SQP alone converged (1572.41 kg,
 //! +0.38 %) in 229 iterations, 38 s; SQP then cold interior point reached other local optima
@@ -63,6 +64,12 @@ use super::options::RecoveryOptions;
 use super::pipeline::solve_with_restarts;
 use super::problem::RecoveryProblem;
 use super::solution::Attempt;
+
+/// The initial barrier parameter of a refinement pass's first fallback (measured on RTLS
+/// 1850 m/s, 75°, 35 km: where the warm solve (μ₀ = 1e-4) ended locally infeasible or at its
+/// iteration limit, μ₀ = 1e-2 converged in 49–327 iterations, and the pass with the Sℓ1QP
+/// lead took 34.1 s against 8.2 s in all).
+const REFINE_FALLBACK_MU: f64 = 1e-2;
 
 /// No phase is refined beyond this many segments.
 pub const MAX_SEGMENTS_PER_PHASE: usize = 200;
@@ -225,6 +232,21 @@ pub(crate) fn refine(
             r.as_ref()
                 .is_ok_and(|s| assess(cfg, dynm, &next, s).feasible)
         };
+        if !converged(&solved) {
+            // the first fallback: a larger barrier, whose central path keeps the iterates
+            // farther from the bounds the new points start near
+            let mut o2 = o.clone();
+            o2.sqp.warm_start_mu = REFINE_FALLBACK_MU;
+            let again = solve_with_restarts(&next, &o2, 0);
+            let spent = solved.ok();
+            solved = again.map(|mut s| {
+                if let Some(f) = &spent {
+                    s.iterations += f.iterations;
+                    s.stats.add(&f.stats);
+                }
+                s
+            });
+        }
         if !converged(&solved) && opts.refine_sqp_iterations > 0 {
             // the fallback: the Sℓ1QP lead, whose elastic subproblems cope with a start off
             // the constraints, then the interior point warm
