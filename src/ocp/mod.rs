@@ -61,7 +61,6 @@ const WARM_DUAL_MU_MIN: f64 = 1e-5;
 /// `settings.warm_start` it starts from a small barrier (μ₀ = 1e-4, bound pushes 1e-5), and
 /// from the guess's multipliers when they fit the transcription (a primal-dual warm start,
 /// μ₀ = the barrier they belong to, at least 1e-5).
-
 pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpSolution> {
     let mut tr = Transcription::new(ocp)?;
     let x0 = tr.initial_point(guess)?;

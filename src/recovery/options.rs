@@ -171,6 +171,15 @@ impl RecoveryOptions {
     /// - the first guess glides through the aerodynamic coast at α = α_max − 0.5° with the
     ///   lift up ([`GuidanceSettings::glide_aoa_deg`]), as the optimum does (it roughly
     ///   doubles the coast and nearly removes the entry burn), instead of falling base-first;
+    /// - the first guess hands the attitude over from the base-first ballistic arc to the free
+    ///   attitude (the entry burn, which vanishes) at the DRL entry burn's 60 km. The attitude
+    ///   has no effect up there, so the optimum's hand-over is only weakly determined and stays
+    ///   near the guess's, and so does the landing mass, by a few kg either way: from 80–100 km
+    ///   instead, six paper samples land 0.9–2.4 kg heavier (e.g. 1791 m/s, 78.2°, 42.3 km:
+    ///   1613.53 against 1612.23 kg) but 2000 m/s, 80°, 20 km lands 4.9 kg lighter, and the
+    ///   cold solve fails at 3 of the 13 `mecomap bench rtls` points (all at 20 km downrange)
+    ///   against none. The multistart varies the hand-over over 60–110 km
+    ///   (`study::solve::multistart_ranges`);
     /// - the interior-point method starts cold from the guidance law (μ₀ = 0.1;
     ///   `guess_barrier_small = false`): the guess is farther from the optimum than the DRL
     ///   one.

@@ -128,16 +128,32 @@ pub(crate) fn solve_structures(
     };
     // iterations of the kept solve and of every refinement pass
     let mut iterations = best.1.iterations;
+    let mut excess = f64::NAN;
     let (prob, sol, a) = if best.2.feasible && opts.mesh_refinements > 0 {
         let mut r = super::refine::refine(cfg, dynm, opts, best);
         iterations += r.attempts.iter().map(|a| a.iterations).sum::<usize>();
         out.attempts.append(&mut r.attempts);
         out.verify_time_s += r.verify_time_s;
+        excess = r.violation;
         r.kept
     } else {
         best
     };
     fill(cfg, &mut out, &prob, sol, &a);
+    // SPEC §3: feasible means met on the re-propagated trajectory; an optimum that the
+    // refinement could not bring within ACCEPT_VIOLATION_FRACTION is no feasible landing
+    // (the transcription's error carries it), and no verdict either
+    let flown_excess = excess > super::refine::ACCEPT_VIOLATION_FRACTION;
+    if out.feasible && flown_excess {
+        out.feasible = false;
+        out.message = format!(
+            "{}; re-propagated, a load limit is exceeded by {:.2} % between the nodes (more than \
+             {:.0} %): not a feasible landing",
+            out.message,
+            100.0 * excess,
+            100.0 * super::refine::ACCEPT_VIOLATION_FRACTION
+        );
+    }
     out.iterations = iterations;
     for at in &out.attempts {
         out.nlp_stats.add(&at.stats);
@@ -150,10 +166,11 @@ pub(crate) fn solve_structures(
     let dry = cfg.vehicle.dry_mass_kg;
     let near_dry = out.landing_mass_kg
         <= dry + MARGIN_PROBLEM_BUDGET_FRACTION * (cfg.vehicle.meco_mass_kg - dry);
-    let infeasible = out.status == Status::Infeasible
-        || (out.status == Status::Optimal && !out.feasible)
-        || !out.landing_mass_kg.is_finite()
-        || near_dry;
+    let infeasible = !flown_excess
+        && (out.status == Status::Infeasible
+            || (out.status == Status::Optimal && !out.feasible)
+            || !out.landing_mass_kg.is_finite()
+            || near_dry);
     if !out.feasible && opts.margin_problem && infeasible {
         if let Some(p) = margin_verdict(cfg, dynm, opts, &each.tried, &mut out) {
             kept = p;

@@ -172,6 +172,8 @@ pub(crate) struct Refined {
     pub attempts: Vec<Attempt>,
     /// Wall time of the re-propagations, s.
     pub verify_time_s: f64,
+    /// The kept solution's re-propagated load excess `peak/limit − 1` (NaN: not verified).
+    pub violation: f64,
 }
 
 /// The refinement loop of the module docs on a feasible optimum `(prob, sol, a)`: returns the
@@ -287,11 +289,12 @@ pub(crate) fn refine(
     }
     let vs: Vec<f64> = met.iter().map(|m| m.1).collect();
     let k = choose(&vs, ACCEPT_VIOLATION_FRACTION.max(tol));
-    let (kept, _) = met.swap_remove(k);
+    let (kept, violation) = met.swap_remove(k);
     Refined {
         kept,
         attempts,
         verify_time_s,
+        violation,
     }
 }
 

@@ -43,17 +43,25 @@ use crate::recovery::{RecoveryOptions, RecoverySolution};
 use super::design::Sample;
 use super::record::{phase_names, SolveProfile, SolveRecord, StrategyTag, Tagged};
 
-/// Ranges of the guidance-law parameters the multistart varies: entry-burn start altitude, m,
-/// and landing-burn thrust fraction κ.
-pub const MULTISTART_RANGES: [(f64, f64); 2] = [(45_000.0, 75_000.0), (0.6, 0.95)];
+/// Ranges of the guidance-law parameters the multistart varies: entry-burn start altitude, m
+/// (RTLS: where the free attitude takes over from the base-first ballistic arc, the entry
+/// burn vanishing), and landing-burn thrust fraction κ.
+pub fn multistart_ranges(strategy: Strategy) -> [(f64, f64); 2] {
+    match strategy {
+        // the DRL vertex 2400 m/s, 80°, 80 km converges from an entry burn at 80 km, not from
+        // 60 or 70 km
+        Strategy::Drl => [(45_000.0, 90_000.0), (0.6, 0.95)],
+        Strategy::Rtls => [(60_000.0, 110_000.0), (0.6, 0.95)],
+    }
+}
 
 /// Number of multistart points drawn (attempt k uses point k − 1 modulo this).
 pub const MULTISTART_POINTS: usize = 8;
 
-/// The guidance parameters of multistart attempt `attempt` (1-based): a centred, seeded Latin
-/// hypercube of [`MULTISTART_POINTS`] points over [`MULTISTART_RANGES`] (seed `seed`), point
-/// `attempt − 1`.
-pub fn multistart_guidance(seed: u64, attempt: usize) -> [f64; 2] {
+/// The guidance parameters of multistart attempt `attempt` (1-based) of `strategy`: a centred,
+/// seeded Latin hypercube of [`MULTISTART_POINTS`] points over [`multistart_ranges`] (seed
+/// `seed`), point `attempt − 1`.
+pub fn multistart_guidance(seed: u64, attempt: usize, strategy: Strategy) -> [f64; 2] {
     use mecomap_sampling::{Lhs, LhsKind};
     let n = MULTISTART_POINTS;
     let pts = Lhs::new(n, 2)
@@ -66,7 +74,7 @@ pub fn multistart_guidance(seed: u64, attempt: usize) -> [f64; 2] {
         .cloned()
         .unwrap_or_else(|| vec![0.5, 0.5]);
     let mut out = [0.0; 2];
-    for (k, (lo, hi)) in MULTISTART_RANGES.iter().enumerate() {
+    for (k, (lo, hi)) in multistart_ranges(strategy).iter().enumerate() {
         out[k] = lo + p[k] * (hi - lo);
     }
     out
@@ -78,7 +86,7 @@ pub fn multistart_guidance(seed: u64, attempt: usize) -> [f64; 2] {
 pub fn multistart_options(cfg: &Config, strategy: Strategy, attempt: usize) -> RecoveryOptions {
     let mut opts = RecoveryOptions::for_strategy(cfg, strategy);
     if attempt > 0 {
-        let [h, kappa] = multistart_guidance(cfg.study.seed, attempt);
+        let [h, kappa] = multistart_guidance(cfg.study.seed, attempt, strategy);
         opts.guidance.entry_burn_start_altitude_m = h;
         opts.guidance.landing_thrust_fraction = kappa;
     }
@@ -260,7 +268,9 @@ pub fn record_of(cfg: &Config, sample: &Sample, sol: &RecoverySolution) -> Solve
         r.min_meco_mass_kg = sol.min_meco_mass_kg;
     } else if !sol.feasible {
         // no verdict: the solver's own status and reason
-        r.reason = if sol.status == crate::nlp::Status::Optimal {
+        r.reason = if sol.status == crate::nlp::Status::Optimal
+            && !sol.message.contains("re-propagated")
+        {
             "optimal: converged, but a constraint or the dry-mass floor is not met within \
              tolerance"
                 .into()
@@ -407,10 +417,10 @@ mod tests {
     #[test]
     fn multistart_points_are_distinct_and_in_range() {
         let pts: Vec<[f64; 2]> = (1..=MULTISTART_POINTS)
-            .map(|k| multistart_guidance(7, k))
+            .map(|k| multistart_guidance(7, k, Strategy::Drl))
             .collect();
         for p in &pts {
-            for (k, (lo, hi)) in MULTISTART_RANGES.iter().enumerate() {
+            for (k, (lo, hi)) in multistart_ranges(Strategy::Drl).iter().enumerate() {
                 assert!(p[k] > *lo && p[k] < *hi, "{p:?}");
             }
         }
@@ -419,11 +429,9 @@ mod tests {
                 assert!(pts[i] != pts[j]);
             }
         }
-        assert_eq!(multistart_guidance(7, 1), multistart_guidance(7, 1));
-        assert_eq!(
-            multistart_guidance(7, 1),
-            multistart_guidance(7, 1 + MULTISTART_POINTS)
-        );
+        let g = |k| multistart_guidance(7, k, Strategy::Drl);
+        assert_eq!(g(1), g(1));
+        assert_eq!(g(1), g(1 + MULTISTART_POINTS));
     }
 
     #[test]
