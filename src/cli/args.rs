@@ -68,6 +68,9 @@ pub enum Command {
         /// `mecomap fit` and `mecomap map` the merged folder.
         #[arg(long, value_name = "K/N")]
         shard: Option<crate::batch::Shard>,
+        /// No progress bar (it is drawn only when stderr is a terminal anyway).
+        #[arg(long)]
+        quiet: bool,
     },
     /// Solve one recovery problem from a MECO condition.
     Solve {

@@ -32,7 +32,8 @@ pub fn dispatch(cmd: super::Cli) -> Result<()> {
             out,
             jobs,
             shard,
-        } => super::study_cmds::run_cmd(config.as_deref(), out.as_deref(), jobs, shard),
+            quiet,
+        } => super::study_cmds::run_cmd(config.as_deref(), out.as_deref(), jobs, shard, quiet),
         Command::Solve {
             meco,
             json,

@@ -12,12 +12,13 @@ use crate::study::run::{refit_study, run_strategy, StrategyOutcome};
 /// The configuration `mecomap run` uses without an argument.
 pub const DEFAULT_RUN_CONFIG: &str = "configs/paper.toml";
 
-/// `mecomap run [CONFIG] [--out DIR] [--jobs N]`.
+/// `mecomap run [CONFIG] [--out DIR] [--jobs N] [--shard K/N] [--quiet]`.
 pub fn run_cmd(
     config: Option<&Path>,
     out: Option<&Path>,
     jobs: Option<usize>,
     shard: Option<crate::batch::Shard>,
+    quiet: bool,
 ) -> Result<()> {
     let cpath = config
         .map(Path::to_path_buf)
@@ -52,7 +53,7 @@ pub fn run_cmd(
         jobs: jobs.unwrap_or(0),
         time_budget_s: cfg.solver.time_budget_s,
         retries: cfg.solver.multistarts as usize,
-        progress: true,
+        progress: !quiet,
         shard,
         ..BatchOptions::default()
     };

@@ -6,7 +6,8 @@
 //!    altitude `h_eb` (default 60 km);
 //! 2. entry burn: thrust retrograde (u = −v̂) at full throttle for a fixed Δt (chosen
 //!    automatically as the shortest of a list of durations whose propagated descent respects
-//!    the dynamic-pressure, heat-flux and axial-load limits, when not given);
+//!    the dynamic-pressure, heat-flux and axial-load limits, when not given; when none does
+//!    from `h_eb`, the burn starts 10 or 20 km higher, the first that allows one);
 //! 3. aerodynamic coast base-first (or, when [`GuidanceSettings::glide_aoa_deg`] > 0, at that
 //!    angle of attack with the lift pointing up, `u = −v̂ cos α ± ê sin α`, ê the upward
 //!    normal to v̂ in its vertical plane, down to `glide_end_altitude_m`, then base-first)
@@ -41,7 +42,8 @@ pub struct GuidanceSettings {
     /// Altitude at which the entry burn starts, m.
     pub entry_burn_start_altitude_m: f64,
     /// Entry-burn duration, s; `None`: the shortest of `entry_burn_candidates_s` whose descent
-    /// respects the load limits (or the last candidate when none does).
+    /// respects the load limits, from this start altitude or up to 20 km higher (or the last
+    /// candidate from this altitude when none does).
     pub entry_burn_duration_s: Option<f64>,
     /// Candidate entry-burn durations for the automatic choice, s.
     pub entry_burn_candidates_s: Vec<f64>,
@@ -462,15 +464,47 @@ pub fn propagate_guidance(
     if let Some(d) = settings.entry_burn_duration_s {
         return propagate_with(dynm, x0, d.max(0.0), settings);
     }
+    let (found, last) = scan_entry_burns(dynm, x0, settings);
+    if let Some(tr) = found {
+        return Ok(tr);
+    }
+    // no burn from h_eb keeps the loads: start it higher (steep, fast MECO conditions enter
+    // too fast for the burn from 60 km, and a long full-thrust burn breaks the axial-load
+    // limit by its own acceleration as the stage empties, so the loads are not monotone in
+    // the burn's length and every candidate is tried)
+    for k in 1..=ENTRY_BURN_RAISES {
+        let raised = GuidanceSettings {
+            entry_burn_start_altitude_m: settings.entry_burn_start_altitude_m
+                + k as f64 * ENTRY_BURN_RAISE_M,
+            ..settings.clone()
+        };
+        if let (Some(tr), _) = scan_entry_burns(dynm, x0, &raised) {
+            return Ok(tr);
+        }
+    }
+    last.unwrap_or_else(|| Err(GuessError::Settings("no entry-burn candidates".into())))
+}
+
+/// Altitude steps by which [`propagate_guidance`] raises the entry-burn start when no
+/// candidate burn from `entry_burn_start_altitude_m` keeps the loads, m, and their number
+/// (60 km → 70, 80 km by default).
+const ENTRY_BURN_RAISE_M: f64 = 10e3;
+const ENTRY_BURN_RAISES: usize = 2;
+
+/// The shortest of `settings.entry_burn_candidates_s` whose propagated descent keeps the
+/// load limits, if any, and the last propagation's outcome (the longest candidate's, or the
+/// first error when none propagated).
+fn scan_entry_burns(
+    dynm: &RecoveryDynamics,
+    x0: &[f64; NX],
+    settings: &GuidanceSettings,
+) -> (Option<GuidedTrajectory>, Option<Result<GuidedTrajectory>>) {
     let mut last = None;
     for &d in &settings.entry_burn_candidates_s {
         match propagate_with(dynm, x0, d.max(0.0), settings) {
             Ok(tr) => {
-                let ok = tr.max_dynamic_pressure_pa <= settings.max_dynamic_pressure_pa
-                    && tr.max_heat_flux_w_m2 <= settings.max_heat_flux_w_m2
-                    && tr.max_axial_load_g <= settings.max_axial_load_g;
-                if ok {
-                    return Ok(tr);
+                if settings.loads_ok(&tr) {
+                    return (Some(tr), None);
                 }
                 last = Some(Ok(tr));
             }
@@ -481,7 +515,17 @@ pub fn propagate_guidance(
             }
         }
     }
-    last.unwrap_or_else(|| Err(GuessError::Settings("no entry-burn candidates".into())))
+    (None, last)
+}
+
+impl GuidanceSettings {
+    /// Whether the propagated descent `tr` keeps the dynamic-pressure, heat-flux and
+    /// axial-load limits of the automatic entry-burn choice.
+    fn loads_ok(&self, tr: &GuidedTrajectory) -> bool {
+        tr.max_dynamic_pressure_pa <= self.max_dynamic_pressure_pa
+            && tr.max_heat_flux_w_m2 <= self.max_heat_flux_w_m2
+            && tr.max_axial_load_g <= self.max_axial_load_g
+    }
 }
 
 impl GuidedTrajectory {
@@ -660,5 +704,34 @@ mod tests {
             let b = w[1].states[0];
             assert!(a.iter().zip(&b).all(|(p, q)| (p - q).abs() < 1e-9));
         }
+    }
+
+    /// DRL 2150 m/s, 65°, 85 km (a `mecomap bench drl` point): no entry burn of up to 50 s
+    /// from 60 km keeps the loads; the law starts the burn higher and finds one that does.
+    #[test]
+    fn steep_fast_descent_raises_the_entry_burn() {
+        let cfg = Config::default();
+        let dynm = crate::aero::dynamics_for(&cfg).unwrap();
+        let inputs = MecoInputs {
+            strategy: Strategy::Drl,
+            velocity_m_s: 2150.0,
+            fpa_deg: 65.0,
+            third: 85.0,
+        };
+        let (r, v) = inputs.ecef(&cfg, &dynm.earth).unwrap();
+        let x0 = [r[0], r[1], r[2], v[0], v[1], v[2], cfg.vehicle.meco_mass_kg];
+        let s = GuidanceSettings::default();
+        let (found, _) = scan_entry_burns(&dynm, &x0, &s);
+        assert!(found.is_none(), "a burn from 60 km keeps the loads here");
+        let tr = propagate_guidance(&dynm, &x0, &s).unwrap();
+        assert!(
+            s.loads_ok(&tr),
+            "q {:.0} Pa, qdot {:.0} W/m2, n_x {:.2} g",
+            tr.max_dynamic_pressure_pa,
+            tr.max_heat_flux_w_m2,
+            tr.max_axial_load_g
+        );
+        let start_m = altitude(&dynm, &tr.phases[1].states[0]);
+        assert!(start_m > 65e3, "entry burn starts at {start_m:.0} m");
     }
 }
