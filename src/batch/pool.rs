@@ -285,6 +285,27 @@ fn state_of<R: BatchRecord>(entries: &[&JournalEntry<R>]) -> State {
     }
 }
 
+/// Appends `entry` to the journal; on a write error, keeps the first error in `first_error`,
+/// raises `stop` (the batch ends with what is already journalled) and returns false.
+fn append_or_stop<R: BatchRecord>(
+    journal: &Journal,
+    entry: &JournalEntry<R>,
+    stop: &AtomicBool,
+    first_error: &Mutex<Option<BatchError>>,
+) -> bool {
+    match journal.append(entry) {
+        Ok(()) => true,
+        Err(e) => {
+            stop.store(true, Ordering::SeqCst);
+            first_error
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .get_or_insert(e);
+            false
+        }
+    }
+}
+
 fn progress_bar(show: bool, len: usize, prefix: String) -> ProgressBar {
     if !show || len == 0 {
         return ProgressBar::hidden();
@@ -465,12 +486,7 @@ pub fn run_batch<S: SampleSolver>(
                         bar.inc(1);
                         return;
                     };
-                    if let Err(e) = journal.append(&entry) {
-                        stop.store(true, Ordering::SeqCst);
-                        journal_error
-                            .lock()
-                            .unwrap_or_else(|p| p.into_inner())
-                            .get_or_insert(e);
+                    if !append_or_stop(&journal, &entry, stop, &journal_error) {
                         return;
                     }
                     if !entry.record.is_success() {
@@ -530,12 +546,7 @@ pub fn run_batch<S: SampleSolver>(
                     bar.inc(1);
                     return;
                 };
-                if let Err(e) = journal.append(&entry) {
-                    stop.store(true, Ordering::SeqCst);
-                    journal_error
-                        .lock()
-                        .unwrap_or_else(|p| p.into_inner())
-                        .get_or_insert(e);
+                if !append_or_stop(&journal, &entry, stop, &journal_error) {
                     return;
                 }
                 if current

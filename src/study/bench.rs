@@ -27,11 +27,10 @@ use super::record::{DrlTag, RtlsTag, SolveProfile, SolveRecord};
 use super::solve::StudySolver;
 use crate::batch::{SampleSolver, WarmTree};
 
-/// The benchmark's MECO conditions of a strategy (module docs): the nominal one, four
-/// interior points, the eight vertices, then `n − 13` Latin-hypercube points.
-pub fn bench_samples(cfg: &Config, strategy: Strategy, n: usize) -> Vec<Sample> {
-    let nom = MecoInputs::nominal(cfg, strategy);
-    let (v, g, t) = match strategy {
+/// The strategy's domain box (seed 001 Tables 2–3): velocity, m/s; FPA, deg; downrange
+/// (RTLS) or altitude (DRL), km.
+fn domain_box(cfg: &Config, strategy: Strategy) -> ([f64; 2], [f64; 2], [f64; 2]) {
+    match strategy {
         Strategy::Rtls => (
             cfg.domain.rtls.velocity_m_s,
             cfg.domain.rtls.fpa_deg,
@@ -42,7 +41,14 @@ pub fn bench_samples(cfg: &Config, strategy: Strategy, n: usize) -> Vec<Sample> 
             cfg.domain.drl.fpa_deg,
             cfg.domain.drl.altitude_km,
         ),
-    };
+    }
+}
+
+/// The benchmark's MECO conditions of a strategy (module docs): the nominal one, four
+/// interior points, the eight vertices, then `n − 13` Latin-hypercube points.
+pub fn bench_samples(cfg: &Config, strategy: Strategy, n: usize) -> Vec<Sample> {
+    let nom = MecoInputs::nominal(cfg, strategy);
+    let (v, g, t) = domain_box(cfg, strategy);
     let at = |r: [f64; 2], f: f64| r[0] + f * (r[1] - r[0]);
     let mut pts = vec![(nom.velocity_m_s, nom.fpa_deg, nom.third)];
     for fv in [0.25, 0.75] {
@@ -136,18 +142,7 @@ where
 /// The warm-start tree of the benchmark's samples: inputs normalised by the strategy's domain
 /// box, rooted at the nominal condition (sample 0).
 fn bench_tree(cfg: &Config, strategy: Strategy, samples: &[Sample]) -> WarmTree {
-    let (v, g, t) = match strategy {
-        Strategy::Rtls => (
-            cfg.domain.rtls.velocity_m_s,
-            cfg.domain.rtls.fpa_deg,
-            cfg.domain.rtls.downrange_km,
-        ),
-        Strategy::Drl => (
-            cfg.domain.drl.velocity_m_s,
-            cfg.domain.drl.fpa_deg,
-            cfg.domain.drl.altitude_km,
-        ),
-    };
+    let (v, g, t) = domain_box(cfg, strategy);
     let u = |x: f64, r: [f64; 2]| (x - r[0]) / (r[1] - r[0]).abs().max(1e-12);
     let z: Vec<[f64; 3]> = samples
         .iter()
