@@ -36,6 +36,11 @@ pub struct RecoveryOptions {
     /// Warm restarts from the last iterate after a numerical failure (the SQP: also after an
     /// iteration limit; default 2).
     pub warm_restarts: usize,
+    /// Re-centre an interior point that stops at its iteration limit once, from its last
+    /// iterate at a larger barrier (`recovery::pipeline::solve_with_restarts`; default true).
+    /// Measured on `mecomap bench`: DRL total 84.3 → 80.7 s, three of 13 refined optima
+    /// 0.3–1.7 kg heavier; RTLS 121.4 → 136.2 s (one point +500 iterations), masses unchanged.
+    pub recentre_after_iteration_limit: bool,
     /// Solve the minimum-MECO-mass problem when no structure is feasible (SPEC §3, the
     /// feasibility margin; default true).
     pub margin_problem: bool,
@@ -145,6 +150,7 @@ impl RecoveryOptions {
             aoa_margin_deg: 0.0,
             objective_scale_kg: 1000.0,
             warm_restarts: 2,
+            recentre_after_iteration_limit: true,
             margin_problem: true,
             loads_in_ballistic_arc: false,
             interior_path_points: true,

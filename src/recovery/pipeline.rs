@@ -37,9 +37,14 @@ use super::solution::{Attempt, RecoverySolution, Result, Structure};
 /// also at the iteration limit), it is warm-started from its last iterate up to
 /// `opts.warm_restarts` times (the interior point with its warm-start settings; for the SQP a
 /// restart resets the trust region and the penalty, which its slow end game benefits from).
-/// An interior point at its iteration limit is not restarted: from the same iterate it stalls
-/// again (measured: DRL 1741 m/s, 58.6°, 87.5 km, three times 500 iterations). A solve
-/// stopped by the time budget is not restarted. Iterations and times add up.
+/// An interior point at its iteration limit is restarted once (with
+/// [`RecoveryOptions::recentre_after_iteration_limit`]), from its last primal iterate
+/// without its multipliers and from μ₀ = [`STALL_RESTART_MU`]: it stops there when it cycles
+/// in a weakly determined direction (the placement of a short entry burn), and with the small
+/// barrier and its own multipliers it cycles again (DRL 1741 m/s, 58.6°, 87.5 km: three times
+/// 500 iterations), while re-centred it converges (DRL 1669.9 m/s, 50.3°, 84.2 km: 500 + 79
+/// iterations to 1704.39 kg, where the multistart found 1664.91 kg). A solve stopped by the
+/// time budget is not restarted. Iterations and times add up.
 ///
 /// With `sqp_lead` > 0 and the interior-point method chosen, that many Sℓ1QP iterations run
 /// first and the interior-point method starts from their last iterate (when it is finite):
@@ -81,22 +86,39 @@ pub(crate) fn solve_with_restarts(
     warm.warm_start = true;
     warm.central_bound_multipliers = true;
     let sqp = opts.sqp.method == crate::nlp::NlpMethod::Sqp;
+    let mut recentred = false;
     for _ in 0..opts.warm_restarts {
         let restart = match sol.status {
             Status::NumericalFailure => true,
             Status::IterationLimit => sqp,
             _ => false,
         };
-        if !restart || sol.message.contains("time budget") {
+        // an interior point at its iteration limit is re-centred once: from its last primal
+        // iterate, without its multipliers, on the central path of a larger barrier
+        let stalled = !sqp
+            && opts.recentre_after_iteration_limit
+            && sol.status == Status::IterationLimit
+            && !recentred;
+        if (!restart && !stalled) || sol.message.contains("time budget") {
             break;
         }
-        let mut next = ocp::solve(&prob.ocp, &sol.to_guess(), &warm)?;
+        let mut g = sol.to_guess();
+        let mut st = warm.clone();
+        if stalled {
+            recentred = true;
+            g.multipliers = None;
+            st.warm_start_mu = STALL_RESTART_MU;
+        }
+        let mut next = ocp::solve(&prob.ocp, &g, &st)?;
         next.iterations += sol.iterations;
         next.stats.add(&sol.stats);
         sol = next;
     }
     Ok(sol)
 }
+
+/// The initial barrier of the re-centring restart after an interior-point iteration limit.
+const STALL_RESTART_MU: f64 = 1e-2;
 
 /// A problem with its solution and assessment.
 type Solved = (RecoveryProblem, OcpSolution, Assessment);
