@@ -118,3 +118,36 @@ pub fn assert_loads_hold_when_repropagated(sol: &mecomap::recovery::RecoverySolu
         100.0 * ver.max_violation_fraction
     );
 }
+
+/// DRL 1669.9 m/s, 50.3°, 84.2 km (`results/paper` sample 8): the interior point from the
+/// guidance law cycles at its iteration limit next to the optimum (the placement of the short
+/// entry burn is weakly determined); re-centred from its last iterate at a larger barrier it
+/// converges (`RecoveryOptions::recentre_after_iteration_limit`). Without the re-centring
+/// the point ends `unknown`, and the study's multistart found a local optimum 40 kg lighter
+/// (1664.91 kg); the code before the single-NLP pipeline found 1705.63 kg.
+#[test]
+fn stalled_interior_point_is_recentred_to_the_optimum() {
+    let cfg = Config::default();
+    let inputs = MecoInputs {
+        strategy: Strategy::Drl,
+        velocity_m_s: 1669.8677423980935,
+        fpa_deg: 50.264785056642495,
+        third: 84.17108184174323,
+    };
+    let sol = solve_drl(&cfg, &inputs).expect("valid input");
+    eprintln!(
+        "m_f = {:.2} kg, {} iterations, attempts {:#?}",
+        sol.landing_mass_kg, sol.iterations, sol.attempts
+    );
+    assert_eq!(sol.status, Status::Optimal, "{}", sol.message);
+    assert!(sol.feasible, "{}", sol.message);
+    assert!(
+        sol.iterations > cfg.solver.max_iterations as usize,
+        "the first solve converged"
+    );
+    assert!(
+        sol.landing_mass_kg > 1700.0,
+        "m_f = {:.2} kg: not the optimum near 1704.4 kg",
+        sol.landing_mass_kg
+    );
+}
