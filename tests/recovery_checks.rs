@@ -116,7 +116,7 @@ fn perturbed_guesses(prob: &mecomap::recovery::RecoveryProblem) -> Vec<mecomap::
 
 /// The nominal DRL optimum attracts its neighbourhood: five random perturbations of the first
 /// guess handed to the NLP ([`perturbed_landing_masses`]) converge to the unperturbed optimum
-/// within 0.1 kg (issue #5). Measured (session 10): all six 1613.7194 kg (|Δ| < 1e-4 kg).
+/// within 0.1 kg (issue #5).
 #[test]
 #[ignore = "expensive: six DRL solves"]
 fn drl_perturbed_guesses_agree() {
@@ -327,26 +327,13 @@ fn drl_margin_is_continuous_across_the_budget_boundary() {
     );
 }
 
-/// The reported RTLS result from five perturbed first guesses, each through the whole pipeline
-/// of `mecomap solve` (both structures from their perturbed guidance-law guesses — the
-/// perturbations of [`perturbed_guesses`] — then mesh refinement from the re-propagated loads,
-/// then the structure without an entry burn from a with-entry-burn optimum whose burn sits at
-/// its 1 s minimum, continued to a 0.03 s burn first). Issue #5 asks for agreement within
-/// 0.1 kg; asserted: every result feasible and without an entry burn, the six landing masses
-/// within 0.1 kg of each other.
-///
-/// Measured (session 10, release): all six end without an entry burn (from the guidance law
-/// that structure ends falsely "locally infeasible" every time; it is the with-entry-burn
-/// optimum at its minimum burn that hands it a start), at 1577.6104 kg (unperturbed),
-/// 1577.6585 (×2), 1577.6104, 1577.6032 (×2) kg: 0.055 kg apart at most, Δ ≤ 0.048 kg.
-/// Doubling the refined meshes: −0.0033, +0.0442, +0.0017 kg. About 19–22 s per solve.
-///
-/// Before the continuation (session 8/9: the 1 s burn dropped at once): 1577.6588,
-/// 1577.6600 (×2), 1577.7955, 1577.7850 kg (×2), 0.137 kg apart — although the six
-/// with-entry-burn optima agreed to 1e-4 kg: different KKT points of the same mesh (doubled:
-/// 1577.6183 … 1577.8376 kg), reached by a path from a start 30 m/s off the dynamics.
-/// Session 7 (the structure without an entry burn only from the guidance law): a 1 s entry
-/// burn at 1571.4694 kg (3 of 5) and 1571.6287 kg (2 of 5), 6.2 kg lighter.
+/// The reported RTLS result from five perturbed first guesses (the perturbations of
+/// [`perturbed_guesses`]), each through the whole pipeline of `mecomap solve` (the one NLP in
+/// which the entry burn may vanish, then mesh refinement from the re-propagated loads). Issue
+/// #5 asks for agreement within 0.1 kg; asserted: every result feasible and without an entry
+/// burn, the six landing masses within 0.1 kg of each other. The RTLS hand-over from the
+/// ballistic arc is weakly determined (`RecoveryOptions::rtls_from_config`), which is what
+/// this test watches.
 #[test]
 #[ignore = "expensive: six refined RTLS solves"]
 fn rtls_perturbed_guesses_agree_after_refinement() {
@@ -413,11 +400,9 @@ fn rtls_perturbed_guesses_agree_after_refinement() {
 
 /// Doubling the segments of the reported (refined) RTLS nominal optimum: every segment of its
 /// mesh split in two, solved from the optimum interpolated onto the doubled mesh; the landing
-/// mass changes by less than 0.5 kg (issue #5). Measured (session 10: the optimum without an
-/// entry burn): 91 → 182 segments, 1577.6104 → 1577.6071 kg (−0.0033 kg, 35 iterations);
-/// session 8 (the burn dropped without continuation): 84 → 168 segments, −0.041 kg; session 7 (with its 1 s entry burn): 96 → 192 segments, +0.0035 kg. (From the guidance law,
-/// cold, the 24/48-segment problem reaches its iteration limit: a cold solve on a fine mesh is
-/// not how a mesh study is run, and not how `mecomap` solves.)
+/// mass changes by less than 0.5 kg (issue #5). (From the guidance law, cold, the
+/// 24/48-segment problem reaches its iteration limit: a cold solve on a fine mesh is not how a
+/// mesh study is run, and not how `mecomap` solves.)
 #[test]
 #[ignore = "expensive: refined RTLS solve, then its doubled mesh"]
 fn rtls_segment_doubling_of_the_refined_optimum() {
@@ -481,28 +466,18 @@ fn doubled_mesh_landing_mass(
 ///
 /// * Polished by the active-set Sℓ1QP on the same mesh (no barrier term, complementarity
 ///   exact), the landing mass moves by less than 0.05 kg: the interior point's barrier gap at
-///   `kkt_tolerance` 1e-6 (final μ = 1e-7). Measured (session 10): +0.0165 kg (1577.6104 →
-///   1577.6269 kg); session 9 (the optimum before the entry-burn continuation): +0.0152 kg,
-///   the same as an interior-point re-solve at tolerance 1e-9.
+///   `kkt_tolerance` 1e-6 (final μ = 1e-7).
 /// * Re-solved warm by the interior point (μ₀ = 1e-4, as a refinement pass) it may move to a
-///   neighbouring KKT point: measured (session 10) 1578.5752 kg (+0.96 kg) on the same mesh;
-///   refined further from there (three passes, 91 → 108 segments), 1579.6423 kg (+2.03 kg,
-///   every re-propagated limit met). That point burns 0.08 s less in the boost-back (2.2 kg)
-///   and hands over from the prescribed-attitude ballistic arc to the free-attitude
-///   aerodynamic coast at 125.5 km instead of 106.5 km altitude, where the attitude has
-///   practically no effect — a direction in which the discretisation decides (the
-///   aerodynamic coast's mesh stretches with it); propagated from MECO in one pass it lands
-///   as accurately as the reported optimum ([`rtls_heavier_neighbour_is_physically_valid`]):
-///   a better local optimum, not an artefact of the transcription. The same warm re-solve from two of the
-///   perturbed pipeline results (both 1577.6585 kg) moved them by only +0.007 and +0.017 kg.
-///   Session 9, from the results before the continuation: 1577.7709 and 1578.5353 kg; holding
-///   that hand-over time fixed at ±1 s steps around the optimum and re-solving gave landing
-///   masses that rise and fall by up to 0.3 kg from one step to the next; fixing it instead
-///   by an event at the end of the ballistic arc (‖r‖ = r_pad + h, h = 90 or 100 km) did not
-///   remove the spread either (1574.6 … 1577.4 kg, three of five failing at 100 km); with the
-///   attitude regulariser raised tenfold (1e-2) the perturbations spread over 1.86 kg. The
-///   RTLS landing masses mecomap reports are thus reproducible local optima, not certified
-///   global ones, at the level of about 2 kg (0.5 % of the ≈ 420 kg of propellant).
+///   neighbouring KKT point about a kilogram heavier on the same mesh, and refined further
+///   from there about 2 kg heavier with every re-propagated limit met. Such a point hands
+///   over from the prescribed-attitude ballistic arc to the free-attitude aerodynamic coast
+///   higher up, where the attitude has practically no effect — a direction in which the
+///   discretisation decides; propagated from MECO in one pass it lands as accurately as the
+///   reported optimum ([`rtls_heavier_neighbour_is_physically_valid`]): a better local
+///   optimum, not an artefact of the transcription. Fixing the hand-over by an event at the
+///   end of the ballistic arc, or raising the attitude regulariser tenfold, does not remove
+///   the spread. The RTLS landing masses mecomap reports are thus reproducible local optima,
+///   not certified global ones, at the level of about 2 kg (0.5 % of the ≈ 420 kg of propellant).
 ///
 /// Asserted: the polish within 0.05 kg; every warm re-solve optimal and feasible, and none
 /// more than 4 kg (≈ 1 % of the propellant) heavier than the reported optimum.
@@ -610,10 +585,9 @@ fn chained_propagation_miss(
 /// The heavier neighbour of the reported RTLS nominal optimum is a physically valid trajectory,
 /// not an artefact of the transcription: the reported optimum re-solved warm and refined
 /// (as in [`rtls_reported_optimum_is_a_converged_kkt_point`]) and both propagated from MECO in
-/// one chained pass ([`chained_propagation_miss`]). Measured (session 10): reported
-/// 1577.6104 kg, touchdown miss 62 m and 0.40 m/s; the neighbour 1579.6423 kg, 57 m and
-/// 0.35 m/s — the same accuracy (0.4 m/s is ≈ 0.2 kg of propellant), so the 2 kg between them
-/// is a better local optimum of the physical problem that the pipeline does not reach.
+/// one chained pass ([`chained_propagation_miss`]): both miss the pad by tens of metres and a
+/// fraction of a m/s (0.4 m/s is ≈ 0.2 kg of propellant), so the kilograms between them are a
+/// better local optimum of the physical problem that the pipeline does not reach.
 /// Asserted: both misses below 200 m and 1 m/s; the neighbour feasible and not lighter.
 #[test]
 #[ignore = "expensive: a refined RTLS solve and a warm, refined re-solve"]

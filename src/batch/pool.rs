@@ -285,6 +285,51 @@ fn state_of<R: BatchRecord>(entries: &[&JournalEntry<R>]) -> State {
     }
 }
 
+/// Warm-start candidates of round `round`: the first success of each id in the earlier
+/// rounds (polish entries aside), sorted by id, with its unit-cube inputs (determinism: never
+/// a success of the same round).
+fn warm_candidates<'a, R: BatchRecord>(
+    entries: &'a [JournalEntry<R>],
+    units: &[[f64; 3]],
+    round: usize,
+) -> Vec<(usize, [f64; 3], &'a R)> {
+    entries
+        .iter()
+        .filter(|e| !e.is_polish() && e.round < round && e.record.is_success())
+        .fold(BTreeMap::new(), |mut m, e| {
+            m.entry(e.id).or_insert((units[e.id], &e.record));
+            m
+        })
+        .into_iter()
+        .map(|(id, (u, r))| (id, u, r))
+        .collect()
+}
+
+/// The groups a round solves one after the other: round 0 along the warm-start tree level by
+/// level (each sample from its parent's first success; the design's tree, so the same in
+/// every run), otherwise one group of `todo`.
+fn round_groups<'a>(
+    tree: Option<&WarmTree>,
+    round: usize,
+    todo: &[&'a Sample],
+    samples: &'a [Sample],
+) -> Vec<Vec<&'a Sample>> {
+    match (tree, round) {
+        (Some(t), 0) => t
+            .levels()
+            .into_iter()
+            .map(|lv| {
+                lv.into_iter()
+                    .filter(|&i| todo.iter().any(|s| s.id == i))
+                    .map(|i| &samples[i])
+                    .collect::<Vec<_>>()
+            })
+            .filter(|g| !g.is_empty())
+            .collect(),
+        _ => vec![todo.to_vec()],
+    }
+}
+
 /// Appends `entry` to the journal; on a write error, keeps the first error in `first_error`,
 /// raises `stop` (the batch ends with what is already journalled) and returns false.
 fn append_or_stop<R: BatchRecord>(
@@ -419,18 +464,7 @@ pub fn run_batch<S: SampleSolver>(
         if todo.is_empty() {
             continue;
         }
-        // Warm-start candidates: successes of earlier rounds only (determinism).
-        let cands: Vec<(usize, [f64; 3], &S::Record)> = entries
-            .iter()
-            .filter(|e| !e.is_polish() && e.round < round && e.record.is_success())
-            .fold(BTreeMap::new(), |mut m, e| {
-                // One per id (the first success), sorted by id.
-                m.entry(e.id).or_insert((units[e.id], &e.record));
-                m
-            })
-            .into_iter()
-            .map(|(id, (u, r))| (id, u, r))
-            .collect();
+        let cands = warm_candidates(&entries, &units, round);
         let prefix = if round == 0 {
             "solve".to_string()
         } else {
@@ -438,22 +472,7 @@ pub fn run_batch<S: SampleSolver>(
         };
         let bar = progress_bar(show, todo.len(), prefix);
         let failures = AtomicUsize::new(0);
-        // round 0 along the warm-start tree: level by level, each sample from its parent's
-        // first success (the design's tree, so the same in every run); otherwise one group
-        let groups: Vec<Vec<&Sample>> = match (&tree, round) {
-            (Some(t), 0) => t
-                .levels()
-                .into_iter()
-                .map(|lv| {
-                    lv.into_iter()
-                        .filter(|&i| todo.iter().any(|s| s.id == i))
-                        .map(|i| &samples[i])
-                        .collect::<Vec<_>>()
-                })
-                .filter(|g| !g.is_empty())
-                .collect(),
-            _ => vec![todo.clone()],
-        };
+        let groups = round_groups(tree.as_ref(), round, &todo, samples);
         let mut round_fresh: Vec<JournalEntry<S::Record>> = Vec::new();
         for group in groups {
             if stop.load(Ordering::SeqCst) {

@@ -599,9 +599,8 @@ pub struct SolverConfig {
     /// a tuning knob. The solves are bounded by their iteration limits (`max_iterations`, the
     /// warm restarts, the refinement passes); a solve cut by the clock instead ends with
     /// whatever stage it had reached, which depends on the machine's load — the one
-    /// non-deterministic input of a run. The default, 600 s (about 14 times the median RTLS
-    /// sample of session 8's paper study, 41.7 s with two runs sharing 2 cores), keeps runs
-    /// reproducible; session 8's 60 s cut the mesh refinement of 26 of its 123 RTLS samples.
+    /// non-deterministic input of a run. The default, 600 s (the slowest attempt of the paper
+    /// study takes 72 s, `docs/performance.md`), keeps runs reproducible.
     pub time_budget_s: f64,
     /// Minimum entry-burn duration, s. 0 (default): the burn is a phase whose duration may
     /// vanish, and one problem covers the structures with and without it; > 0: both
