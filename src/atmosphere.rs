@@ -89,6 +89,9 @@ pub const MAX_ALTITUDE_M: f64 = 1_000_000.0;
 pub const CLAMP_ALTITUDE_M: f64 = -5_000.0;
 /// Geometric altitude where the lower and upper formulations meet, m.
 pub const Z86_M: f64 = 86_000.0;
+/// Kinetic temperature at 86–91 km, where the lower formulation hands over to the upper one,
+/// K (US 1976, Table 5, T7).
+const T7_K: f64 = 186.8673;
 
 /// State of the atmosphere at one geometric altitude, with first derivatives w.r.t. altitude.
 #[derive(Debug, Clone, Copy, PartialEq)]

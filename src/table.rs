@@ -5,6 +5,7 @@
 //! as an empty CSV cell and as a Parquet null, and read back as NaN. Files are written
 //! atomically: a temporary file in the same folder, then a rename.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use polars::prelude::{
@@ -159,7 +160,7 @@ impl Table {
 
     /// Write CSV atomically.
     pub fn write_csv(&self, path: &Path) -> Result<()> {
-        crate::study::design::write_atomic(path, self.to_csv().as_bytes()).map_err(|source| {
+        write_atomic(path, self.to_csv().as_bytes()).map_err(|source| {
             TableError::Io {
                 path: path.into(),
                 source,
@@ -392,6 +393,20 @@ pub fn split_csv(line: &str) -> Vec<String> {
     }
     out.push(cur);
     out
+}
+
+/// Write a file atomically: a temporary file in the same folder, fsync, then rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)
 }
 
 #[cfg(test)]

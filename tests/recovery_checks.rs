@@ -124,7 +124,7 @@ fn drl_perturbed_guesses_agree() {
     use mecomap::recovery::guess::propagate_guidance;
     use mecomap::recovery::Structure;
     let (cfg, inputs) = nominal();
-    let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
+    let dynm = Arc::new(mecomap::dynamics::RecoveryDynamics::from_config(&cfg).unwrap());
     let mut o = DrlOptions::from_config(&cfg);
     o.sqp.warm_start = o.guess_barrier_small;
     let (r, v) = inputs.ecef(&cfg, &dynm.earth).unwrap();
@@ -164,7 +164,7 @@ fn rtls_nominal_problems() -> (
     use mecomap::recovery::{RecoveryOptions, Structure};
     let cfg = Config::default();
     let inputs = MecoInputs::nominal(&cfg, Strategy::Rtls);
-    let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
+    let dynm = Arc::new(mecomap::dynamics::RecoveryDynamics::from_config(&cfg).unwrap());
     let o = RecoveryOptions::rtls_from_config(&cfg);
     let x0 = meco_state(&cfg, &dynm, &inputs).unwrap();
     let build = |structure| {
@@ -210,7 +210,7 @@ fn rtls_perturbed_guesses_reach_nearby_optima() {
 #[ignore = "expensive: six DRL solves"]
 fn drl_guidance_law_perturbations_stay_feasible() {
     let (cfg, inputs) = nominal();
-    let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
+    let dynm = Arc::new(mecomap::dynamics::RecoveryDynamics::from_config(&cfg).unwrap());
     let base = DrlOptions::from_config(&cfg);
     let mut masses = Vec::new();
     for (h_km, kappa) in [
@@ -242,7 +242,7 @@ fn drl_guidance_law_perturbations_stay_feasible() {
 #[ignore = "expensive: two DRL solves, one with 24 segments per phase"]
 fn drl_segment_doubling_changes_little() {
     let (cfg, inputs) = nominal();
-    let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
+    let dynm = Arc::new(mecomap::dynamics::RecoveryDynamics::from_config(&cfg).unwrap());
     let mut o = DrlOptions::from_config(&cfg);
     let a = solve_drl_with(&cfg, &inputs, &dynm, &o).unwrap();
     o.segments_per_phase *= 2;
@@ -290,7 +290,7 @@ fn drl_is_invariant_under_a_longitude_shift() {
 fn drl_margin_is_continuous_across_the_budget_boundary() {
     let (mut cfg, _) = nominal();
     cfg.vehicle.dry_mass_kg = 1620.0;
-    let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
+    let dynm = Arc::new(mecomap::dynamics::RecoveryDynamics::from_config(&cfg).unwrap());
     let o = DrlOptions::from_config(&cfg);
     let mut margins = Vec::new();
     for v in [1800.0, 1850.0, 1900.0, 1950.0, 2000.0] {

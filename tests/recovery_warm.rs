@@ -29,7 +29,7 @@ fn coarse() -> (
     // that stays put (with refinement on, the self-warm solve refines further whenever the
     // cold one stopped above the tolerance; measured: 1616.57 → 1616.75 kg)
     cfg.solver.mesh_refinements = 0;
-    let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
+    let dynm = Arc::new(mecomap::dynamics::RecoveryDynamics::from_config(&cfg).unwrap());
     let opts = RecoveryOptions::for_strategy(&cfg, Strategy::Drl);
     (cfg, dynm, opts)
 }

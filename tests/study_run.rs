@@ -219,12 +219,16 @@ fn micro_study_runs_resumes_and_maps() {
 /// Issue #17: the results do not depend on the number of workers. The micro study (its first
 /// round along the warm-start tree, each sample from its parent's solution) solved with one
 /// worker and with two gives the same `solutions.csv` rows (timing and reason columns aside)
-/// and the same journal records but for their timings.
+/// and the same journal records but for their timings. The wall-clock budget per attempt is
+/// the one input that depends on the machine's load (`solver.time_budget_s`), so it is set far
+/// above what the attempts take here: the comparison is of the solver, not of the machine.
 #[test]
 fn one_and_two_workers_give_identical_results() {
     let dir = tmp("workers");
     let cfg = dir.join("micro.toml");
-    std::fs::write(&cfg, MICRO).unwrap();
+    let micro = MICRO.replace("time_budget_s = 60.0", "time_budget_s = 3600.0");
+    assert_ne!(micro, MICRO);
+    std::fs::write(&cfg, micro).unwrap();
     let mut rows = Vec::new();
     for jobs in ["1", "2"] {
         let out = dir.join(format!("jobs{jobs}"));
@@ -361,6 +365,10 @@ fn quick_shards_merge_to_the_unsharded_rows() {
         "--out",
         merged.to_str().unwrap(),
     ]);
+    assert_eq!(code, 0, "{o}\n{e}");
+    // the merged folder carries the design and the configuration: `fit` works on it as is
+    assert!(merged.join("config.toml").exists());
+    let (code, o, e) = mecomap(&["fit", merged.to_str().unwrap()]);
     assert_eq!(code, 0, "{o}\n{e}");
     // First-round solves are identical; a sample retried after a first-round failure is
     // warm-started from its nearest solved neighbours, and a shard only sees its own share of

@@ -1,6 +1,7 @@
 //! The integration tests of mecomap as one binary (`cargo test --test suite`); each module is
 //! one file of `tests/`. Run one group with a filter, e.g. `cargo test --test suite val_aero`.
 
+mod architecture;
 mod bad_input;
 mod batch;
 mod batch_polish;

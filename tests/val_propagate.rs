@@ -76,7 +76,7 @@ fn val_drag_free_ballistic_arc_is_a_kepler_conic() {
 #[test]
 fn unbraked_entry_breaks_the_load_limits() {
     let cfg = Config::default();
-    let dynm = mecomap::aero::dynamics_for(&cfg).unwrap();
+    let dynm = mecomap::dynamics::RecoveryDynamics::from_config(&cfg).unwrap();
     let inputs = mecomap::meco::MecoInputs::nominal(&cfg, mecomap::config::Strategy::Drl);
     let (r0, v0) = inputs.ecef(&cfg, &dynm.earth).unwrap();
     let p = propagate_unpowered(&dynm, r0, v0, 2000.0, Attitude::Ballistic, 3600.0, 1.0).unwrap();

@@ -515,7 +515,7 @@ fn val_verify_drl_nominal() {
     let sol = solve_drl(&cfg, &inputs).unwrap();
     assert_eq!(sol.status, Status::Optimal, "{}", sol.message);
     let structure = sol.structure.unwrap();
-    let dynm = Arc::new(mecomap::aero::dynamics_for(&cfg).unwrap());
+    let dynm = Arc::new(mecomap::dynamics::RecoveryDynamics::from_config(&cfg).unwrap());
     let (r, v) = inputs.ecef(&cfg, &dynm.earth).unwrap();
     let x0 = [r[0], r[1], r[2], v[0], v[1], v[2], cfg.vehicle.meco_mass_kg];
     let opts = DrlOptions::from_config(&cfg);

@@ -53,7 +53,6 @@ pub mod plume;
 pub mod trim;
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 pub use database::{
     generate_untrimmed, AeroGeometry, AeroGrid, BodyAxisCoefficients, ComponentBuildUp,
@@ -172,27 +171,24 @@ pub fn generate_database(
     })
 }
 
-/// The dynamics of a configuration with its aerodynamic model: the trimmed table named by
+
+/// The trimmed aerodynamic model of a configuration: the trimmed table named by
 /// `[vehicle.aero] trimmed_table` (CSV with `mach, alpha_deg, cl, cd`), or, when that is empty,
-/// the built-in model ([`TrimmedAero::built_in`]: the default database computed in memory).
-pub fn dynamics_for(cfg: &crate::config::Config) -> Result<crate::dynamics::RecoveryDynamics> {
+/// the built-in model ([`TrimmedAero::built_in`]: the default database computed in memory), or,
+/// for a configured geometry, its trimmed table computed in memory.
+pub fn trimmed_model_for(cfg: &crate::config::Config) -> Result<TrimmedAero> {
     let table = &cfg.vehicle.aero.trimmed_table;
-    let model = if !table.is_empty() {
-        TrimmedAero::from_csv(table)?
+    if !table.is_empty() {
+        return TrimmedAero::from_csv(table);
+    }
+    let (geometry, settings) = fqa_maps::geometry_from_config(cfg);
+    if geometry == AeroGeometry::default() && settings == FqaSettings::default() {
+        TrimmedAero::built_in()
     } else {
-        let (geometry, settings) = fqa_maps::geometry_from_config(cfg);
-        if geometry == AeroGeometry::default() && settings == FqaSettings::default() {
-            TrimmedAero::built_in()?
-        } else {
-            // A configured geometry: build its trimmed table in memory.
-            let model = ComponentBuildUp::new(geometry)?;
-            let grid = AeroGrid::default();
-            let fqa = flying_qualities(&model, &settings, &grid.mach, &grid.alpha_deg)?;
-            TrimmedAero::from_table(&fqa.trimmed_table()?)?
-        }
-    };
-    Ok(crate::dynamics::RecoveryDynamics::new(
-        cfg,
-        Some(Arc::new(model)),
-    ))
+        let model = ComponentBuildUp::new(geometry)?;
+        let grid = AeroGrid::default();
+        let fqa = flying_qualities(&model, &settings, &grid.mach, &grid.alpha_deg)?;
+        TrimmedAero::from_table(&fqa.trimmed_table()?)
+    }
 }
+

@@ -71,7 +71,7 @@ impl LowerTables {
         let mut ratio = MOL_RATIO_TABLE8;
         let (h86, _) = geopotential(super::Z86_M);
         let tm86 = t_base_k[6] + LAPSE_K_M[6] * (h86 - H_BASE_M[6]);
-        ratio[12] = super::upper::T7_K / tm86;
+        ratio[12] = super::T7_K / tm86;
 
         // Fritsch–Carlson slopes; the slope at 80 km is 0 to join M/M0 = 1 below with a C¹ seam.
         let mut secant = [0.0; 12];

@@ -51,10 +51,10 @@
 use std::sync::OnceLock;
 
 use super::lower::hermite;
-use super::{AtmosphereSample, AVOGADRO_PER_KMOL, BOLTZMANN_J_K, G0_M_S2, R_STAR_J_KMOL_K};
+use super::{
+    AtmosphereSample, AVOGADRO_PER_KMOL, BOLTZMANN_J_K, G0_M_S2, R_STAR_J_KMOL_K, T7_K,
+};
 
-/// Kinetic temperature at 86–91 km, K (Table 5, T7).
-pub(super) const T7_K: f64 = 186.8673;
 /// Kinetic temperature at 110 km, K (T9).
 const T9_K: f64 = 240.0;
 /// Kinetic temperature gradient 110–120 km, K/km (L_K,9).

@@ -21,7 +21,7 @@ use std::sync::Mutex;
 use serde::{Deserialize, Serialize};
 
 use super::{io_err, BatchError, BatchRecord, Result, Sample, Shard, JOURNAL_FILE, META_FILE};
-use crate::study::design::write_atomic;
+use crate::table::write_atomic;
 
 /// Version of the folder format.
 pub const FORMAT_VERSION: u32 = 1;

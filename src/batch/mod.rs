@@ -70,6 +70,7 @@
 //! folders into one whose `solutions.csv` equals that of an unsharded run.
 
 mod bench;
+pub mod design;
 mod isolate;
 mod journal;
 mod output;
@@ -84,7 +85,7 @@ use std::sync::Arc;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-pub use crate::study::design::Sample;
+pub use design::Sample;
 pub use bench::{bench_scaling, format_scaling, ScalingPoint};
 pub use journal::{fingerprint, study_fingerprint, JournalEntry, StudyMeta};
 

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::{io_err, BatchRecord, Result, SOLUTIONS_FILE, TRAJECTORY_DIR};
-use crate::study::design::write_atomic;
+use crate::table::write_atomic;
 
 /// The text of `solutions.csv` for `records` (sorted by id by the map).
 pub(crate) fn solutions_csv<R: BatchRecord>(records: &BTreeMap<usize, &R>) -> String {

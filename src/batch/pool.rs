@@ -20,7 +20,7 @@ use super::{
     io_err, BatchError, BatchOptions, BatchRecord, JournalEntry, Result, Sample, SampleSolver,
     POLISH_FILE,
 };
-use crate::study::design::write_atomic;
+use crate::table::write_atomic;
 
 /// What a run did and where the share stands.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
@@ -375,6 +375,253 @@ fn progress_bar(show: bool, len: usize, prefix: String) -> ProgressBar {
     bar
 }
 
+/// What the rounds and the polishing pass of one run share: the solver, the options, the share
+/// of samples with their unit coordinates and warm-start tree, the worker pool, the journal
+/// and the stop flag.
+struct Run<'a, S: SampleSolver> {
+    solver: &'a S,
+    opts: &'a BatchOptions,
+    samples: &'a [Sample],
+    share: Vec<&'a Sample>,
+    units: Vec<[f64; 3]>,
+    tree: Option<WarmTree>,
+    budget: Duration,
+    stop: &'a AtomicBool,
+    show: bool,
+    pool: rayon::ThreadPool,
+    journal: Journal,
+    journal_error: Mutex<Option<BatchError>>,
+}
+
+impl<S: SampleSolver> Run<'_, S> {
+    /// The state of every sample of the share from its journal entries (polishing aside).
+    fn states(&self, entries: &[JournalEntry<S::Record>]) -> BTreeMap<usize, State> {
+        let mut by_id: BTreeMap<usize, Vec<&JournalEntry<S::Record>>> =
+            self.share.iter().map(|s| (s.id, Vec::new())).collect();
+        for e in entries.iter().filter(|e| !e.is_polish()) {
+            if let Some(v) = by_id.get_mut(&e.id) {
+                v.push(e);
+            }
+        }
+        by_id
+            .into_iter()
+            .map(|(id, v)| (id, state_of(&v)))
+            .collect()
+    }
+
+    fn stopped(&self) -> bool {
+        self.stop.load(Ordering::SeqCst)
+    }
+
+    /// The solve rounds: round 0 solves the fresh samples (group by group along the warm-start
+    /// tree, each from its parent's record), round r retries the samples that failed in round
+    /// r − 1 from their nearest successful neighbours. New entries are appended to `entries`.
+    fn solve_rounds(&self, entries: &mut Vec<JournalEntry<S::Record>>, summary: &mut BatchSummary) {
+        for round in 0..=self.opts.retries {
+            if self.stopped() {
+                break;
+            }
+            let st = self.states(entries);
+            let todo: Vec<&Sample> = self
+                .share
+                .iter()
+                .copied()
+                .filter(|s| match st[&s.id] {
+                    State::Fresh => round == 0,
+                    State::FailedAt(r) => round >= 1 && r + 1 == round,
+                    State::Solved => false,
+                })
+                .collect();
+            if todo.is_empty() {
+                continue;
+            }
+            let cands = warm_candidates(entries, &self.units, round);
+            let prefix = if round == 0 {
+                "solve".to_string()
+            } else {
+                format!("retry {round}")
+            };
+            let bar = progress_bar(self.show, todo.len(), prefix);
+            let failures = AtomicUsize::new(0);
+            let groups = round_groups(self.tree.as_ref(), round, &todo, self.samples);
+            let mut round_fresh: Vec<JournalEntry<S::Record>> = Vec::new();
+            for group in groups {
+                if self.stopped() {
+                    break;
+                }
+                let parents: BTreeMap<usize, &S::Record> = entries
+                    .iter()
+                    .chain(&round_fresh)
+                    .filter(|e| !e.is_polish() && e.record.is_success())
+                    .fold(BTreeMap::new(), |mut m, e| {
+                        m.entry(e.id).or_insert(&e.record);
+                        m
+                    });
+                let progress = (&bar, &failures);
+                let fresh = self.solve_group(&group, round, &parents, &cands, progress);
+                summary.attempts += fresh.len();
+                summary.over_budget += fresh.iter().filter(|e| e.over_budget).count();
+                summary.recovered_by_retry += fresh
+                    .iter()
+                    .filter(|e| e.round > 0 && e.record.is_success())
+                    .count();
+                round_fresh.extend(fresh);
+            }
+            entries.extend(round_fresh);
+            let failed = failures.load(Ordering::Relaxed);
+            finish_bar(&bar, &format!("{failed} failed"));
+        }
+    }
+
+    /// Solves one group of a round in parallel: in round 0 each sample from its parent's
+    /// record in the tree (when solved), in a retry from its nearest successful neighbours
+    /// (`cands`). Each entry is appended to the journal as it lands; the group's entries are
+    /// returned sorted by id, an order independent of the scheduling.
+    fn solve_group(
+        &self,
+        group: &[&Sample],
+        round: usize,
+        parents: &BTreeMap<usize, &S::Record>,
+        cands: &[(usize, [f64; 3], &S::Record)],
+        (bar, failures): (&ProgressBar, &AtomicUsize),
+    ) -> Vec<JournalEntry<S::Record>> {
+        let fresh: Mutex<Vec<JournalEntry<S::Record>>> = Mutex::new(Vec::new());
+        self.pool.install(|| {
+            group.par_iter().for_each(|s| {
+                if self.stopped() {
+                    return;
+                }
+                let neigh = if round == 0 {
+                    let parent = self.tree.as_ref().and_then(|t| t.parent[s.id]);
+                    parent
+                        .and_then(|p| parents.get(&p).copied())
+                        .into_iter()
+                        .collect()
+                } else {
+                    nearest(self.units[s.id], cands, self.opts.neighbours)
+                };
+                let Some(entry) = attempt(self.solver, s, round, &neigh, self.budget) else {
+                    bar.inc(1);
+                    return;
+                };
+                if !append_or_stop(&self.journal, &entry, self.stop, &self.journal_error) {
+                    return;
+                }
+                if !entry.record.is_success() {
+                    let n = failures.fetch_add(1, Ordering::Relaxed) + 1;
+                    bar.set_message(format!("failed {n}"));
+                }
+                bar.inc(1);
+                fresh.lock().unwrap_or_else(|p| p.into_inner()).push(entry);
+            })
+        });
+        let mut fresh = fresh.into_inner().unwrap_or_else(|p| p.into_inner());
+        fresh.sort_by_key(|e| e.id);
+        fresh
+    }
+
+    /// The polishing pass: every sample re-solved from each of its `polish_neighbours` nearest
+    /// pre-polish neighbours still to try. Returns the number of attempts and the pass's wall
+    /// time, s; new entries are appended to `entries`.
+    fn polish(
+        &self,
+        entries: &mut Vec<JournalEntry<S::Record>>,
+        summary: &mut BatchSummary,
+    ) -> (usize, f64) {
+        let t_polish = Instant::now();
+        let polish_round = self.opts.retries + 1;
+        let (tasks, neigh) = polish_plan(
+            entries,
+            &self.share,
+            &self.units,
+            self.opts.polish_neighbours,
+        );
+        let bar = progress_bar(self.show, tasks.len(), "polish".to_string());
+        let kept = AtomicUsize::new(0);
+        let fresh: Mutex<Vec<JournalEntry<S::Record>>> = Mutex::new(Vec::new());
+        // the best record so far of each id, to count the improvements live
+        let current: BTreeMap<usize, &S::Record> = best_entries(entries)
+            .0
+            .into_iter()
+            .map(|(id, e)| (id, &e.record))
+            .collect();
+        self.pool.install(|| {
+            tasks.par_iter().for_each(|(s, from)| {
+                if self.stopped() {
+                    return;
+                }
+                let Some(entry) =
+                    polish_attempt(self.solver, s, polish_round, neigh[from], self.budget)
+                else {
+                    bar.inc(1);
+                    return;
+                };
+                if !append_or_stop(&self.journal, &entry, self.stop, &self.journal_error) {
+                    return;
+                }
+                if current
+                    .get(&s.id)
+                    .is_none_or(|c| entry.record.better_than(c))
+                {
+                    let n = kept.fetch_add(1, Ordering::Relaxed) + 1;
+                    bar.set_message(format!("better {n}"));
+                }
+                bar.inc(1);
+                fresh.lock().unwrap_or_else(|p| p.into_inner()).push(entry);
+            })
+        });
+        let better = kept.load(Ordering::Relaxed);
+        finish_bar(&bar, &format!("{better} better than the record"));
+        let mut fresh = fresh.into_inner().unwrap_or_else(|p| p.into_inner());
+        fresh.sort_by_key(|e| (e.id, e.polish_from));
+        summary.attempts += fresh.len();
+        summary.over_budget += fresh.iter().filter(|e| e.over_budget).count();
+        let run = (fresh.len(), t_polish.elapsed().as_secs_f64());
+        entries.extend(fresh);
+        run
+    }
+}
+
+/// Replaces a visible progress bar by one line that stays on the terminal: its prefix, the
+/// attempts, `what` and the elapsed time.
+fn finish_bar(bar: &ProgressBar, what: &str) {
+    if !bar.is_hidden() {
+        let line = format!(
+            "{:>9}: {} attempts, {what}, {:.1} s",
+            bar.prefix(),
+            bar.position(),
+            bar.elapsed().as_secs_f64()
+        );
+        bar.finish_and_clear();
+        eprintln!("{line}");
+    }
+}
+
+/// Counts the share's final records: succeeded, failed, pending, by status.
+fn tally<R: BatchRecord>(
+    best: &BTreeMap<usize, &JournalEntry<R>>,
+    share: &[&Sample],
+    summary: &mut BatchSummary,
+) {
+    let share_ids: BTreeSet<usize> = share.iter().map(|s| s.id).collect();
+    for id in &share_ids {
+        match best.get(id) {
+            None => summary.pending += 1,
+            Some(e) => {
+                if e.record.is_success() {
+                    summary.succeeded += 1;
+                } else {
+                    summary.failed += 1;
+                }
+                *summary
+                    .by_status
+                    .entry(e.record.status().to_string())
+                    .or_default() += 1;
+            }
+        }
+    }
+}
+
 /// Run (or resume) the batch of `samples` in the study folder `dir` with `solver`.
 ///
 /// `fingerprint` identifies the configuration and sample list (see
@@ -410,10 +657,7 @@ pub fn run_batch<S: SampleSolver>(
     let tree = opts
         .warm_tree_centre
         .map(|c| WarmTree::new(&units, space.unit_of(c)));
-    let budget = Duration::from_secs_f64(opts.time_budget_s);
     let stop_local = AtomicBool::new(false);
-    let stop = opts.stop.as_deref().unwrap_or(&stop_local);
-    let show = opts.progress && std::io::stderr().is_terminal();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.jobs)
         .thread_name(|k| format!("mecomap-batch-{k}"))
@@ -421,22 +665,22 @@ pub fn run_batch<S: SampleSolver>(
         .map_err(|e| {
             BatchError::Invalid(format!("cannot start {} worker threads: {e}", opts.jobs))
         })?;
-
-    let states = |entries: &[JournalEntry<S::Record>]| -> BTreeMap<usize, State> {
-        let mut by_id: BTreeMap<usize, Vec<&JournalEntry<S::Record>>> =
-            share.iter().map(|s| (s.id, Vec::new())).collect();
-        for e in entries.iter().filter(|e| !e.is_polish()) {
-            if let Some(v) = by_id.get_mut(&e.id) {
-                v.push(e);
-            }
-        }
-        by_id
-            .into_iter()
-            .map(|(id, v)| (id, state_of(&v)))
-            .collect()
+    let run = Run {
+        solver,
+        opts,
+        samples,
+        share,
+        units,
+        tree,
+        budget: Duration::from_secs_f64(opts.time_budget_s),
+        stop: opts.stop.as_deref().unwrap_or(&stop_local),
+        show: opts.progress && std::io::stderr().is_terminal(),
+        pool,
+        journal,
+        journal_error: Mutex::new(None),
     };
-    let initial = states(&entries);
-    summary.already_done = initial
+    summary.already_done = run
+        .states(&entries)
         .values()
         .filter(|s| match s {
             State::Solved => true,
@@ -446,160 +690,15 @@ pub fn run_batch<S: SampleSolver>(
         .count();
 
     let hook = QuietPanics::install();
-    let journal_error: Mutex<Option<BatchError>> = Mutex::new(None);
-    for round in 0..=opts.retries {
-        if stop.load(Ordering::SeqCst) {
-            break;
-        }
-        let st = states(&entries);
-        let todo: Vec<&Sample> = share
-            .iter()
-            .copied()
-            .filter(|s| match st[&s.id] {
-                State::Fresh => round == 0,
-                State::FailedAt(r) => round >= 1 && r + 1 == round,
-                State::Solved => false,
-            })
-            .collect();
-        if todo.is_empty() {
-            continue;
-        }
-        let cands = warm_candidates(&entries, &units, round);
-        let prefix = if round == 0 {
-            "solve".to_string()
-        } else {
-            format!("retry {round}")
-        };
-        let bar = progress_bar(show, todo.len(), prefix);
-        let failures = AtomicUsize::new(0);
-        let groups = round_groups(tree.as_ref(), round, &todo, samples);
-        let mut round_fresh: Vec<JournalEntry<S::Record>> = Vec::new();
-        for group in groups {
-            if stop.load(Ordering::SeqCst) {
-                break;
-            }
-            let parents: BTreeMap<usize, &S::Record> = entries
-                .iter()
-                .chain(&round_fresh)
-                .filter(|e| !e.is_polish() && e.record.is_success())
-                .fold(BTreeMap::new(), |mut m, e| {
-                    m.entry(e.id).or_insert(&e.record);
-                    m
-                });
-            let fresh: Mutex<Vec<JournalEntry<S::Record>>> = Mutex::new(Vec::new());
-            pool.install(|| {
-                group.par_iter().for_each(|s| {
-                    if stop.load(Ordering::SeqCst) {
-                        return;
-                    }
-                    let neigh = if round == 0 {
-                        let parent = tree.as_ref().and_then(|t| t.parent[s.id]);
-                        parent
-                            .and_then(|p| parents.get(&p).copied())
-                            .into_iter()
-                            .collect()
-                    } else {
-                        nearest(units[s.id], &cands, opts.neighbours)
-                    };
-                    let Some(entry) = attempt(solver, s, round, &neigh, budget) else {
-                        bar.inc(1);
-                        return;
-                    };
-                    if !append_or_stop(&journal, &entry, stop, &journal_error) {
-                        return;
-                    }
-                    if !entry.record.is_success() {
-                        let n = failures.fetch_add(1, Ordering::Relaxed) + 1;
-                        bar.set_message(format!("failed {n}"));
-                    }
-                    bar.inc(1);
-                    fresh.lock().unwrap_or_else(|p| p.into_inner()).push(entry);
-                })
-            });
-            let mut fresh = fresh.into_inner().unwrap_or_else(|p| p.into_inner());
-            // Keep the journal's in-memory copy in a scheduling-independent order.
-            fresh.sort_by_key(|e| e.id);
-            summary.attempts += fresh.len();
-            summary.over_budget += fresh.iter().filter(|e| e.over_budget).count();
-            summary.recovered_by_retry += fresh
-                .iter()
-                .filter(|e| e.round > 0 && e.record.is_success())
-                .count();
-            round_fresh.extend(fresh);
-        }
-        entries.extend(round_fresh);
-        if !bar.is_hidden() {
-            // One line per round stays on the terminal.
-            let line = format!(
-                "{:>9}: {} attempts, {} failed, {:.1} s",
-                bar.prefix(),
-                bar.position(),
-                failures.load(Ordering::Relaxed),
-                bar.elapsed().as_secs_f64()
-            );
-            bar.finish_and_clear();
-            eprintln!("{line}");
-        }
-    }
-    let polish_round = opts.retries + 1;
+    run.solve_rounds(&mut entries, &mut summary);
     let mut polish_run = (0, 0.0);
-    if opts.polish_neighbours > 0 && !stop.load(Ordering::SeqCst) {
-        let t_polish = Instant::now();
-        let (tasks, neigh) = polish_plan(&entries, &share, &units, opts.polish_neighbours);
-        let bar = progress_bar(show, tasks.len(), "polish".to_string());
-        let kept = AtomicUsize::new(0);
-        let fresh: Mutex<Vec<JournalEntry<S::Record>>> = Mutex::new(Vec::new());
-        // the best record so far of each id, to count the improvements live
-        let current: BTreeMap<usize, &S::Record> = best_entries(&entries)
-            .0
-            .into_iter()
-            .map(|(id, e)| (id, &e.record))
-            .collect();
-        pool.install(|| {
-            tasks.par_iter().for_each(|(s, from)| {
-                if stop.load(Ordering::SeqCst) {
-                    return;
-                }
-                let Some(entry) = polish_attempt(solver, s, polish_round, neigh[from], budget)
-                else {
-                    bar.inc(1);
-                    return;
-                };
-                if !append_or_stop(&journal, &entry, stop, &journal_error) {
-                    return;
-                }
-                if current
-                    .get(&s.id)
-                    .is_none_or(|c| entry.record.better_than(c))
-                {
-                    let n = kept.fetch_add(1, Ordering::Relaxed) + 1;
-                    bar.set_message(format!("better {n}"));
-                }
-                bar.inc(1);
-                fresh.lock().unwrap_or_else(|p| p.into_inner()).push(entry);
-            })
-        });
-        if !bar.is_hidden() {
-            let line = format!(
-                "{:>9}: {} attempts, {} better than the record, {:.1} s",
-                bar.prefix(),
-                bar.position(),
-                kept.load(Ordering::Relaxed),
-                bar.elapsed().as_secs_f64()
-            );
-            bar.finish_and_clear();
-            eprintln!("{line}");
-        }
-        let mut fresh = fresh.into_inner().unwrap_or_else(|p| p.into_inner());
-        fresh.sort_by_key(|e| (e.id, e.polish_from));
-        summary.attempts += fresh.len();
-        summary.over_budget += fresh.iter().filter(|e| e.over_budget).count();
-        polish_run = (fresh.len(), t_polish.elapsed().as_secs_f64());
-        entries.extend(fresh);
+    if opts.polish_neighbours > 0 && !run.stopped() {
+        polish_run = run.polish(&mut entries, &mut summary);
     }
     drop(hook);
-    summary.interrupted = stop.load(Ordering::SeqCst);
-    if let Some(e) = journal_error
+    summary.interrupted = run.stopped();
+    if let Some(e) = run
+        .journal_error
         .into_inner()
         .unwrap_or_else(|p| p.into_inner())
     {
@@ -608,28 +707,12 @@ pub fn run_batch<S: SampleSolver>(
 
     let (best, duplicates) = best_entries(&entries);
     summary.duplicate_entries = duplicates;
-    let share_ids: BTreeSet<usize> = share.iter().map(|s| s.id).collect();
-    for id in &share_ids {
-        match best.get(id) {
-            None => summary.pending += 1,
-            Some(e) => {
-                if e.record.is_success() {
-                    summary.succeeded += 1;
-                } else {
-                    summary.failed += 1;
-                }
-                *summary
-                    .by_status
-                    .entry(e.record.status().to_string())
-                    .or_default() += 1;
-            }
-        }
-    }
+    tally(&best, &run.share, &mut summary);
     let records: BTreeMap<usize, &S::Record> =
         best.iter().map(|(id, e)| (*id, &e.record)).collect();
     write_outputs(dir, &records)?;
     if opts.polish_neighbours > 0 {
-        let mut p = polish_summary(&entries, &share, &units, opts.polish_neighbours);
+        let mut p = polish_summary(&entries, &run.share, &run.units, opts.polish_neighbours);
         p.attempts = polish_run.0;
         p.elapsed_s = polish_run.1;
         let path = dir.join(POLISH_FILE);

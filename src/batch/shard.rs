@@ -11,7 +11,7 @@ use super::journal::{
 };
 use super::output::write_outputs;
 use super::{io_err, BatchError, BatchRecord, Result, JOURNAL_FILE};
-use crate::study::design::write_atomic;
+use crate::table::write_atomic;
 
 /// Shard `index` of `count` (1-based: `1/2` and `2/2` cover a study).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]

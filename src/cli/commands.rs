@@ -211,7 +211,7 @@ fn propagate_cmd(
         Attitude::FixedAoa(deg)
     };
     let (cfg, inputs) = meco_from_args(a)?;
-    let dynm = crate::aero::dynamics_for(&cfg)?;
+    let dynm = crate::dynamics::RecoveryDynamics::from_config(&cfg)?;
     let (r0, v0) = inputs.ecef(&cfg, &dynm.earth)?;
     let p = propagate_unpowered(&dynm, r0, v0, cfg.vehicle.meco_mass_kg, law, 3600.0, 0.5)?;
     let pad_distance_km = crate::earth::geodesy::great_circle_distance_m(
@@ -455,7 +455,8 @@ fn merge_cmd(dirs: &[std::path::PathBuf], out: &Path) -> Result<()> {
             samples.display()
         );
     };
-    for f in ["samples.csv", "samples.parquet"] {
+    // the design and the effective configuration, which `fit` and `map` read from the folder
+    for f in ["samples.csv", "samples.parquet", crate::study::run::CONFIG_FILE] {
         let src = first.join(f);
         if src.exists() {
             std::fs::copy(&src, out.join(f))
@@ -486,7 +487,7 @@ fn solve_with_multistart(
     if settled(&best) || n == 0 {
         return Ok((best, 0));
     }
-    let dynm = std::sync::Arc::new(crate::aero::dynamics_for(cfg)?);
+    let dynm = std::sync::Arc::new(crate::dynamics::RecoveryDynamics::from_config(cfg)?);
     let (mut iterations, mut time_s) = (best.iterations, best.time_s);
     let mut attempts = std::mem::take(&mut best.attempts);
     let mut run = 0;
@@ -561,6 +562,22 @@ fn solve_cmd(a: &MecoArgs, json: bool, trajectory: Option<&Path>) -> Result<()> 
         }
         None => None,
     };
+    if json {
+        return print_solve_json(&inputs, &sol, multistarts, ver.as_ref());
+    }
+    print_solve_text(&cfg, &inputs, &sol, ver.as_ref(), trajectory);
+    Ok(())
+}
+
+/// Prints the result of `mecomap solve --json`: the MECO inputs, the verdict, masses, phases,
+/// the peak loads and touchdown at the nodes, and the re-propagation `ver` if it ran
+/// (non-finite numbers as `null`).
+fn print_solve_json(
+    inputs: &MecoInputs,
+    sol: &crate::recovery::RecoverySolution,
+    multistarts: usize,
+    ver: Option<&crate::verify::Verification>,
+) -> Result<()> {
     let phases: Vec<_> = sol
         .phase_names
         .iter()
@@ -574,57 +591,67 @@ fn solve_cmd(a: &MecoArgs, json: bool, trajectory: Option<&Path>) -> Result<()> 
             serde_json::Value::Null
         }
     };
-    if json {
-        let o = serde_json::json!({
-            "strategy": inputs.strategy.name(),
-            "velocity_m_s": inputs.velocity_m_s,
-            "fpa_deg": inputs.fpa_deg,
-            inputs.strategy.third_input(): inputs.third,
-            "status": sol.verdict(),
-            "solver_status": sol.status.as_str(),
-            "message": sol.message,
-            "feasible": sol.feasible,
-            "landing_mass_kg": num(if sol.feasible { sol.landing_mass_kg } else { f64::NAN }),
-            "propellant_kg": num(if sol.feasible || sol.min_meco_mass_kg.is_finite() {
-                sol.propellant_kg
-            } else {
-                f64::NAN
-            }),
-            "margin_kg": num(if sol.feasible || sol.min_meco_mass_kg.is_finite() {
-                sol.margin_kg
-            } else {
-                f64::NAN
-            }),
-            "min_meco_mass_kg": num(sol.min_meco_mass_kg),
-            "structure": sol.flown_structure().map(|s| s.as_str()),
-            "iterations": sol.iterations,
-            "solve_time_s": sol.time_s,
-            "multistart_attempts": multistarts,
-            "phases": phases,
-            "max_dynamic_pressure_pa": num(sol.peak_loads.dynamic_pressure_pa),
-            "max_heat_flux_w_m2": num(sol.peak_loads.heat_flux_w_m2),
-            "max_axial_load_g": num(sol.peak_loads.axial_load_g),
-            "max_aoa_deg": num(sol.peak_loads.aoa_deg),
-            "landing_latitude_deg": num(sol.touchdown.latitude_deg),
-            "landing_longitude_deg": num(sol.touchdown.longitude_deg),
-            "landing_distance_from_pad_m": num(sol.touchdown.distance_from_pad_m),
-            "boostback_dv_m_s": num(sol.boostback_dv_m_s),
-            "peaks_evaluated_at": "collocation nodes",
-            "repropagated": ver.as_ref().map(|v| serde_json::json!({
-                "max_position_defect_m": num(v.max_defects.position_m),
-                "max_velocity_defect_m_s": num(v.max_defects.velocity_m_s),
-                "max_mass_defect_kg": num(v.max_defects.mass_kg),
-                "max_dynamic_pressure_pa": num(v.peaks_constrained.dynamic_pressure_pa.value),
-                "max_heat_flux_w_m2": num(v.peaks_constrained.heat_flux_w_m2.value),
-                "max_axial_load_g": num(v.peaks_constrained.axial_load_g.value),
-                "max_aoa_deg": num(v.peaks_constrained.aoa_deg.value),
-                "max_violation_fraction": num(v.max_violation_fraction),
-                "heat_load_j_m2": num(v.heat_load_j_m2),
-            })),
-        });
-        println!("{}", serde_json::to_string_pretty(&o)?);
-        return Ok(());
-    }
+    let o = serde_json::json!({
+        "strategy": inputs.strategy.name(),
+        "velocity_m_s": inputs.velocity_m_s,
+        "fpa_deg": inputs.fpa_deg,
+        inputs.strategy.third_input(): inputs.third,
+        "status": sol.verdict(),
+        "solver_status": sol.status.as_str(),
+        "message": sol.message,
+        "feasible": sol.feasible,
+        "landing_mass_kg": num(if sol.feasible { sol.landing_mass_kg } else { f64::NAN }),
+        "propellant_kg": num(if sol.feasible || sol.min_meco_mass_kg.is_finite() {
+            sol.propellant_kg
+        } else {
+            f64::NAN
+        }),
+        "margin_kg": num(if sol.feasible || sol.min_meco_mass_kg.is_finite() {
+            sol.margin_kg
+        } else {
+            f64::NAN
+        }),
+        "min_meco_mass_kg": num(sol.min_meco_mass_kg),
+        "structure": sol.flown_structure().map(|s| s.as_str()),
+        "iterations": sol.iterations,
+        "solve_time_s": sol.time_s,
+        "multistart_attempts": multistarts,
+        "phases": phases,
+        "max_dynamic_pressure_pa": num(sol.peak_loads.dynamic_pressure_pa),
+        "max_heat_flux_w_m2": num(sol.peak_loads.heat_flux_w_m2),
+        "max_axial_load_g": num(sol.peak_loads.axial_load_g),
+        "max_aoa_deg": num(sol.peak_loads.aoa_deg),
+        "landing_latitude_deg": num(sol.touchdown.latitude_deg),
+        "landing_longitude_deg": num(sol.touchdown.longitude_deg),
+        "landing_distance_from_pad_m": num(sol.touchdown.distance_from_pad_m),
+        "boostback_dv_m_s": num(sol.boostback_dv_m_s),
+        "peaks_evaluated_at": "collocation nodes",
+        "repropagated": ver.map(|v| serde_json::json!({
+            "max_position_defect_m": num(v.max_defects.position_m),
+            "max_velocity_defect_m_s": num(v.max_defects.velocity_m_s),
+            "max_mass_defect_kg": num(v.max_defects.mass_kg),
+            "max_dynamic_pressure_pa": num(v.peaks_constrained.dynamic_pressure_pa.value),
+            "max_heat_flux_w_m2": num(v.peaks_constrained.heat_flux_w_m2.value),
+            "max_axial_load_g": num(v.peaks_constrained.axial_load_g.value),
+            "max_aoa_deg": num(v.peaks_constrained.aoa_deg.value),
+            "max_violation_fraction": num(v.max_violation_fraction),
+            "heat_load_j_m2": num(v.heat_load_j_m2),
+        })),
+    });
+    println!("{}", serde_json::to_string_pretty(&o)?);
+    Ok(())
+}
+
+/// Prints the result of `mecomap solve` as text: the verdict, masses, phases, the peak loads at
+/// the nodes against their limits, touchdown, the re-propagation `ver` if it ran, where the time
+/// history was written, and every attempt.
+fn print_solve_text(
+    cfg: &Config,
+    inputs: &MecoInputs,
+    sol: &crate::recovery::RecoverySolution,
+    ver: Option<&crate::verify::Verification>,
+    trajectory: Option<&Path>,
+) {
     println!(
         "{} from MECO V = {} m/s, FPA = {}°, {} = {}: {}{}",
         inputs.strategy,
@@ -694,7 +721,7 @@ fn solve_cmd(a: &MecoArgs, json: bool, trajectory: Option<&Path>) -> Result<()> 
             sol.boostback_dv_m_s, sol.touchdown.distance_from_pad_m
         );
     }
-    if let Some(v) = &ver {
+    if let Some(v) = ver {
         let p = &v.peaks_constrained;
         println!(
             "  re-propagated (Dormand–Prince, per segment): defects ≤ {:.3} m, {:.4} m/s, {:.2e} kg; \
@@ -726,5 +753,4 @@ fn solve_cmd(a: &MecoArgs, json: bool, trajectory: Option<&Path>) -> Result<()> 
         );
     }
     println!("  {} SQP iterations, {:.2} s", sol.iterations, sol.time_s);
-    Ok(())
 }

@@ -5,7 +5,7 @@
 //! file names only what it changes; `Config::default()` is the paper's study. Loading
 //! ([`Config::from_file`], [`Config::from_toml_str`]) rejects unknown keys, wrong types and
 //! out-of-range values with a [`ConfigError`] that names the file, the dotted key and what was
-//! expected. The README's configuration reference lists every key with its unit and default.
+//! expected. The configuration reference (`docs/models.md`) lists every key with its unit and default.
 
 mod validate;
 

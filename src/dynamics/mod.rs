@@ -102,6 +102,14 @@ impl RecoveryDynamics {
         }
     }
 
+    /// Build from a configuration with its trimmed aerodynamic model
+    /// ([`crate::aero::trimmed_model_for`]: the configured trimmed table, else the built-in
+    /// model or the configured geometry's table computed in memory).
+    pub fn from_config(cfg: &Config) -> crate::aero::Result<Self> {
+        let model = crate::aero::trimmed_model_for(cfg)?;
+        Ok(Self::new(cfg, Some(Arc::new(model))))
+    }
+
     /// State derivative and flight state at `x`, controls `u` (body axis) and `tau`
     /// (throttle), with the engines `burning` or not.
     pub fn evaluate<S: Scalar>(

@@ -13,7 +13,9 @@
 //!
 //! # Methods
 //!
-//! - [`rk3`]: Bogacki–Shampine 3(2), used at fixed step (third order).
+//! - [`rk3`]: Bogacki–Shampine 3(2) at fixed step (third order), seed 000's integrator inside
+//!   its optimiser; mecomap's optimiser uses Hermite–Simpson collocation instead, and `rk3` is
+//!   kept as a checked reference method (`tests/val_integrators.rs`).
 //!   P. Bogacki and L. F. Shampine, "A 3(2) pair of Runge–Kutta formulas", *Appl. Math. Lett.*
 //!   2(4), 321–325, 1989.
 //! - [`dopri45`]: Dormand–Prince 5(4) (`DOPRI5`) with local extrapolation (the fifth-order

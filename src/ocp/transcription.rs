@@ -147,6 +147,235 @@ fn check_scale(what: String, s: &[f64]) -> Result<()> {
     Ok(())
 }
 
+/// Checks one phase's description: states, mesh, the lengths of its bounds, scalings and
+/// flags, the bounds themselves, and the link to the previous phase (`prev`).
+fn check_phase(p: usize, ph: &super::problem::Phase, prev: Option<&PhaseLayout>) -> Result<()> {
+    let d = &ph.dynamics;
+    let (nx, nu, np) = (d.nx(), d.nu(), d.num_path());
+    let name = |f: &str| format!("phase {p} ({}) {f}", ph.name);
+    if nx == 0 {
+        return Err(OcpError::Invalid(name("has no states")));
+    }
+    if ph.mesh.is_empty() || ph.mesh.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+        return Err(OcpError::Invalid(name(
+            "mesh must have positive segment fractions",
+        )));
+    }
+    let total: f64 = ph.mesh.iter().sum();
+    if (total - 1.0).abs() > 1e-9 {
+        return Err(OcpError::Invalid(name(&format!(
+            "mesh fractions sum to {total}, not 1"
+        ))));
+    }
+    for (w, v, e) in [
+        ("state_lower", ph.state_lower.len(), nx),
+        ("state_upper", ph.state_upper.len(), nx),
+        ("initial_state_lower", ph.initial_state_lower.len(), nx),
+        ("initial_state_upper", ph.initial_state_upper.len(), nx),
+        ("final_state_lower", ph.final_state_lower.len(), nx),
+        ("final_state_upper", ph.final_state_upper.len(), nx),
+        ("control_lower", ph.control_lower.len(), nu),
+        ("control_upper", ph.control_upper.len(), nu),
+        ("path_lower", ph.path_lower.len(), np),
+        ("path_upper", ph.path_upper.len(), np),
+        ("state_scaling", ph.state_scaling.len(), nx),
+        ("control_scaling", ph.control_scaling.len(), nu),
+        ("defect_scale", ph.defect_scale.len(), nx),
+        ("path_scale", ph.path_scale.len(), np),
+    ] {
+        check_len(name(w), v, e)?;
+    }
+    check_bounds(name("state"), &ph.state_lower, &ph.state_upper)?;
+    check_bounds(
+        name("initial state"),
+        &ph.initial_state_lower,
+        &ph.initial_state_upper,
+    )?;
+    check_bounds(
+        name("final state"),
+        &ph.final_state_lower,
+        &ph.final_state_upper,
+    )?;
+    check_bounds(name("control"), &ph.control_lower, &ph.control_upper)?;
+    check_bounds(name("path"), &ph.path_lower, &ph.path_upper)?;
+    check_bounds(name("duration"), &[ph.duration_lower], &[ph.duration_upper])?;
+    let scales: Vec<f64> = ph
+        .state_scaling
+        .iter()
+        .chain(&ph.control_scaling)
+        .chain([&ph.duration_scaling])
+        .map(|s| s.scale)
+        .collect();
+    check_scale(name("scaling"), &scales)?;
+    if ph
+        .state_scaling
+        .iter()
+        .chain(&ph.control_scaling)
+        .chain([&ph.duration_scaling])
+        .any(|s| !s.shift.is_finite())
+    {
+        return Err(OcpError::Invalid(name("scaling shift must be finite")));
+    }
+    check_scale(name("defect_scale"), &ph.defect_scale)?;
+    check_scale(name("path_scale"), &ph.path_scale)?;
+    if !(ph.control_smoothing.is_finite() && ph.control_smoothing >= 0.0) {
+        return Err(OcpError::Invalid(name(
+            "control_smoothing must be finite and ≥ 0",
+        )));
+    }
+    if p > 0 && ph.link_to_previous && prev.map(|l| l.nx) != Some(nx) {
+        return Err(OcpError::Invalid(name(
+            "is linked to the previous phase but has a different number of states",
+        )));
+    }
+    Ok(())
+}
+
+/// The NLP layout of one phase starting at variable `off` (rows are assigned later by
+/// [`assign_rows`]): its points, their normalised times, the path points and the interior
+/// path points with their interpolation weights, and the sparsity of its functions.
+fn phase_layout(
+    p: usize,
+    ph: &super::problem::Phase,
+    prev: Option<&PhaseLayout>,
+    off: usize,
+) -> Result<PhaseLayout> {
+    check_phase(p, ph, prev)?;
+    let d = &ph.dynamics;
+    let (nx, nu, np) = (d.nx(), d.nu(), d.num_path());
+    let name = |f: &str| format!("phase {p} ({}) {f}", ph.name);
+    let (spx, spu) = d.dynamics_sparsity();
+    let (cpx, cpu) = d.path_sparsity();
+    check_len(name("dynamics_sparsity x"), spx.len(), nx * nx)?;
+    check_len(name("dynamics_sparsity u"), spu.len(), nx * nu)?;
+    check_len(name("path_sparsity x"), cpx.len(), np * nx)?;
+    check_len(name("path_sparsity u"), cpu.len(), np * nu)?;
+    let ns = ph.mesh.len();
+    let npts = 2 * ns + 1;
+    let nv = nx + nu;
+    let mut tau = Vec::with_capacity(npts);
+    let mut t = 0.0;
+    for &s in &ph.mesh {
+        tau.push(t);
+        tau.push(t + 0.5 * s);
+        t += s;
+    }
+    tau.push(1.0);
+    if ph
+        .path_interior_fractions
+        .iter()
+        .any(|t| !(t.is_finite() && *t > 0.0 && *t < 1.0))
+    {
+        return Err(OcpError::Invalid(name(
+            "path_interior_fractions must lie in (0, 1)",
+        )));
+    }
+    let qpts: Vec<(usize, [f64; 3])> = if np == 0 {
+        vec![]
+    } else {
+        (0..ns)
+            .flat_map(|k| {
+                ph.path_interior_fractions.iter().map(move |&t| {
+                    (
+                        k,
+                        [
+                            (1.0 - t) * (1.0 - 2.0 * t),
+                            4.0 * t * (1.0 - t),
+                            t * (2.0 * t - 1.0),
+                        ],
+                    )
+                })
+            })
+            .collect()
+    };
+    if !ph.path_interior_rows.is_empty() && ph.path_interior_rows.len() != np {
+        return Err(OcpError::Invalid(name(&format!(
+            "path_interior_rows has {} flags for {np} path constraints",
+            ph.path_interior_rows.len()
+        ))));
+    }
+    for (what, flags) in [
+        ("path_rows_first", &ph.path_rows_first),
+        ("path_rows_last", &ph.path_rows_last),
+    ] {
+        if !flags.is_empty() && flags.len() != np {
+            return Err(OcpError::Invalid(name(&format!(
+                "{what} has {} flags for {np} path constraints",
+                flags.len()
+            ))));
+        }
+    }
+    let qrows: Vec<usize> = (0..np)
+        .filter(|&i| ph.path_interior_rows.get(i).copied().unwrap_or(true))
+        .collect();
+    let qpts = if qrows.is_empty() { vec![] } else { qpts };
+    let path_pts: Vec<usize> = if np == 0 {
+        vec![]
+    } else if ph.path_at_midpoints {
+        (0..npts).collect()
+    } else {
+        (0..npts).step_by(2).collect()
+    };
+    Ok(PhaseLayout {
+        nx,
+        nu,
+        np,
+        nv,
+        npts,
+        off,
+        t_var: off + npts * nv,
+        tau,
+        sigma: ph.mesh.clone(),
+        defect_row: 0,
+        path_row: 0,
+        path_pts,
+        qpts,
+        qrows,
+        qpath_row: 0,
+        link_row: None,
+        spx,
+        spu,
+        cpx,
+        cpu,
+    })
+}
+
+/// Assigns the constraint rows of every phase (defects, path rows at the points and at the
+/// interior points, the link to the previous phase); returns the first row after them.
+fn assign_rows(ocp: &Ocp, layout: &mut [PhaseLayout]) -> usize {
+    let mut row = 0;
+    for (p, l) in layout.iter_mut().enumerate() {
+        l.defect_row = row;
+        row += 2 * l.nx * ocp.phases[p].mesh.len();
+        l.path_row = row;
+        row += l.np * l.path_pts.len();
+        l.qpath_row = row;
+        row += l.qrows.len() * l.qpts.len();
+        if p > 0 && ocp.phases[p].link_to_previous {
+            l.link_row = Some(row);
+            row += l.nx;
+        }
+    }
+    row
+}
+
+impl PointData {
+    /// Zeroed storage for the evaluations at every point of the phase `l`.
+    fn zeros(l: &PhaseLayout) -> Self {
+        PointData {
+            f: vec![0.0; l.npts * l.nx],
+            a: vec![0.0; l.npts * l.nx * l.nx],
+            b: vec![0.0; l.npts * l.nx * l.nu],
+            c: vec![0.0; l.npts * l.np],
+            ca: vec![0.0; l.npts * l.np * l.nx],
+            cb: vec![0.0; l.npts * l.np * l.nu],
+            qc: vec![0.0; l.qpts.len() * l.np],
+            qca: vec![0.0; l.qpts.len() * l.np * l.nx],
+            qcb: vec![0.0; l.qpts.len() * l.np * l.nu],
+        }
+    }
+}
+
 impl<'a> Transcription<'a> {
     /// Validates the problem and builds the NLP layout and sparsity structure.
     pub fn new(ocp: &'a Ocp) -> Result<Self> {
@@ -154,183 +383,12 @@ impl<'a> Transcription<'a> {
             return Err(OcpError::Invalid("problem has no phases".into()));
         }
         check_scale("objective_scale".into(), &[ocp.objective_scale])?;
-        let mut layout = Vec::new();
+        let mut layout: Vec<PhaseLayout> = Vec::new();
         let mut off = 0;
         for (p, ph) in ocp.phases.iter().enumerate() {
-            let d = &ph.dynamics;
-            let (nx, nu, np) = (d.nx(), d.nu(), d.num_path());
-            let name = |f: &str| format!("phase {p} ({}) {f}", ph.name);
-            if nx == 0 {
-                return Err(OcpError::Invalid(name("has no states")));
-            }
-            if ph.mesh.is_empty() || ph.mesh.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-                return Err(OcpError::Invalid(name(
-                    "mesh must have positive segment fractions",
-                )));
-            }
-            let total: f64 = ph.mesh.iter().sum();
-            if (total - 1.0).abs() > 1e-9 {
-                return Err(OcpError::Invalid(name(&format!(
-                    "mesh fractions sum to {total}, not 1"
-                ))));
-            }
-            for (w, v, e) in [
-                ("state_lower", ph.state_lower.len(), nx),
-                ("state_upper", ph.state_upper.len(), nx),
-                ("initial_state_lower", ph.initial_state_lower.len(), nx),
-                ("initial_state_upper", ph.initial_state_upper.len(), nx),
-                ("final_state_lower", ph.final_state_lower.len(), nx),
-                ("final_state_upper", ph.final_state_upper.len(), nx),
-                ("control_lower", ph.control_lower.len(), nu),
-                ("control_upper", ph.control_upper.len(), nu),
-                ("path_lower", ph.path_lower.len(), np),
-                ("path_upper", ph.path_upper.len(), np),
-                ("state_scaling", ph.state_scaling.len(), nx),
-                ("control_scaling", ph.control_scaling.len(), nu),
-                ("defect_scale", ph.defect_scale.len(), nx),
-                ("path_scale", ph.path_scale.len(), np),
-            ] {
-                check_len(name(w), v, e)?;
-            }
-            check_bounds(name("state"), &ph.state_lower, &ph.state_upper)?;
-            check_bounds(
-                name("initial state"),
-                &ph.initial_state_lower,
-                &ph.initial_state_upper,
-            )?;
-            check_bounds(
-                name("final state"),
-                &ph.final_state_lower,
-                &ph.final_state_upper,
-            )?;
-            check_bounds(name("control"), &ph.control_lower, &ph.control_upper)?;
-            check_bounds(name("path"), &ph.path_lower, &ph.path_upper)?;
-            check_bounds(name("duration"), &[ph.duration_lower], &[ph.duration_upper])?;
-            let scales: Vec<f64> = ph
-                .state_scaling
-                .iter()
-                .chain(&ph.control_scaling)
-                .chain([&ph.duration_scaling])
-                .map(|s| s.scale)
-                .collect();
-            check_scale(name("scaling"), &scales)?;
-            if ph
-                .state_scaling
-                .iter()
-                .chain(&ph.control_scaling)
-                .chain([&ph.duration_scaling])
-                .any(|s| !s.shift.is_finite())
-            {
-                return Err(OcpError::Invalid(name("scaling shift must be finite")));
-            }
-            check_scale(name("defect_scale"), &ph.defect_scale)?;
-            check_scale(name("path_scale"), &ph.path_scale)?;
-            if !(ph.control_smoothing.is_finite() && ph.control_smoothing >= 0.0) {
-                return Err(OcpError::Invalid(name(
-                    "control_smoothing must be finite and ≥ 0",
-                )));
-            }
-            if p > 0 && ph.link_to_previous && layout.last().map(|l: &PhaseLayout| l.nx) != Some(nx)
-            {
-                return Err(OcpError::Invalid(name(
-                    "is linked to the previous phase but has a different number of states",
-                )));
-            }
-            let (spx, spu) = d.dynamics_sparsity();
-            let (cpx, cpu) = d.path_sparsity();
-            check_len(name("dynamics_sparsity x"), spx.len(), nx * nx)?;
-            check_len(name("dynamics_sparsity u"), spu.len(), nx * nu)?;
-            check_len(name("path_sparsity x"), cpx.len(), np * nx)?;
-            check_len(name("path_sparsity u"), cpu.len(), np * nu)?;
-            let ns = ph.mesh.len();
-            let npts = 2 * ns + 1;
-            let nv = nx + nu;
-            let mut tau = Vec::with_capacity(npts);
-            let mut t = 0.0;
-            for &s in &ph.mesh {
-                tau.push(t);
-                tau.push(t + 0.5 * s);
-                t += s;
-            }
-            tau.push(1.0);
-            if ph
-                .path_interior_fractions
-                .iter()
-                .any(|t| !(t.is_finite() && *t > 0.0 && *t < 1.0))
-            {
-                return Err(OcpError::Invalid(name(
-                    "path_interior_fractions must lie in (0, 1)",
-                )));
-            }
-            let qpts: Vec<(usize, [f64; 3])> = if np == 0 {
-                vec![]
-            } else {
-                (0..ns)
-                    .flat_map(|k| {
-                        ph.path_interior_fractions.iter().map(move |&t| {
-                            (
-                                k,
-                                [
-                                    (1.0 - t) * (1.0 - 2.0 * t),
-                                    4.0 * t * (1.0 - t),
-                                    t * (2.0 * t - 1.0),
-                                ],
-                            )
-                        })
-                    })
-                    .collect()
-            };
-            if !ph.path_interior_rows.is_empty() && ph.path_interior_rows.len() != np {
-                return Err(OcpError::Invalid(name(&format!(
-                    "path_interior_rows has {} flags for {np} path constraints",
-                    ph.path_interior_rows.len()
-                ))));
-            }
-            for (what, flags) in [
-                ("path_rows_first", &ph.path_rows_first),
-                ("path_rows_last", &ph.path_rows_last),
-            ] {
-                if !flags.is_empty() && flags.len() != np {
-                    return Err(OcpError::Invalid(name(&format!(
-                        "{what} has {} flags for {np} path constraints",
-                        flags.len()
-                    ))));
-                }
-            }
-            let qrows: Vec<usize> = (0..np)
-                .filter(|&i| ph.path_interior_rows.get(i).copied().unwrap_or(true))
-                .collect();
-            let qpts = if qrows.is_empty() { vec![] } else { qpts };
-            let path_pts: Vec<usize> = if np == 0 {
-                vec![]
-            } else if ph.path_at_midpoints {
-                (0..npts).collect()
-            } else {
-                (0..npts).step_by(2).collect()
-            };
-            layout.push(PhaseLayout {
-                nx,
-                nu,
-                np,
-                nv,
-                npts,
-                off,
-                t_var: off + npts * nv,
-                tau,
-                sigma: ph.mesh.clone(),
-                defect_row: 0,
-                path_row: 0,
-                path_pts,
-                qpts,
-                qrows,
-                qpath_row: 0,
-                link_row: None,
-                spx,
-                spu,
-                cpx,
-                cpu,
-            });
-            off += npts * nv + 1;
+            let l = phase_layout(p, ph, layout.last(), off)?;
+            off += l.npts * l.nv + 1;
+            layout.push(l);
         }
         let param_off = off;
         for (i, pa) in ocp.parameters.iter().enumerate() {
@@ -345,20 +403,7 @@ impl<'a> Transcription<'a> {
             )?;
         }
         let n = param_off + ocp.parameters.len();
-        // rows
-        let mut row = 0;
-        for (p, l) in layout.iter_mut().enumerate() {
-            l.defect_row = row;
-            row += 2 * l.nx * ocp.phases[p].mesh.len();
-            l.path_row = row;
-            row += l.np * l.path_pts.len();
-            l.qpath_row = row;
-            row += l.qrows.len() * l.qpts.len();
-            if p > 0 && ocp.phases[p].link_to_previous {
-                l.link_row = Some(row);
-                row += l.nx;
-            }
-        }
+        let mut row = assign_rows(ocp, &mut layout);
         let mut tr = Self {
             ocp,
             layout,
@@ -414,28 +459,24 @@ impl<'a> Transcription<'a> {
         tr.obj_jac = vec![0.0; tr.objective.vars.len()];
         tr.events = events;
         tr.m = row;
-        tr.data = tr
-            .layout
-            .iter()
-            .map(|l| PointData {
-                f: vec![0.0; l.npts * l.nx],
-                a: vec![0.0; l.npts * l.nx * l.nx],
-                b: vec![0.0; l.npts * l.nx * l.nu],
-                c: vec![0.0; l.npts * l.np],
-                ca: vec![0.0; l.npts * l.np * l.nx],
-                cb: vec![0.0; l.npts * l.np * l.nu],
-                qc: vec![0.0; l.qpts.len() * l.np],
-                qca: vec![0.0; l.qpts.len() * l.np * l.nx],
-                qcb: vec![0.0; l.qpts.len() * l.np * l.nu],
-            })
-            .collect();
+        tr.data = tr.layout.iter().map(PointData::zeros).collect();
         let mut st = Vec::new();
         let zero = vec![0.0; n];
         tr.walk_jacobian(&zero, &mut |r, c, _| st.push((r, c)));
         tr.structure = st;
+        tr.shapes = tr.hessian_shapes();
+        Ok(tr)
+    }
+
+    /// The shapes of the Hessian blocks, in the order [`Nlp::hessian`] fills them: one per
+    /// collocation point over (x_j, u_j, T), one per interior path point over its segment's
+    /// three points, one per event function, the objective's, and the convex control-smoothing
+    /// blocks.
+    fn hessian_shapes(&self) -> Vec<HessianBlockShape> {
+        let ocp = self.ocp;
         // Hessian blocks
         let mut shapes = Vec::new();
-        for l in &tr.layout {
+        for l in &self.layout {
             for j in 0..l.npts {
                 let mut vars: Vec<usize> = (0..l.nv).map(|k| l.off + j * l.nv + k).collect();
                 vars.push(l.t_var);
@@ -452,17 +493,17 @@ impl<'a> Transcription<'a> {
                 });
             }
         }
-        for e in &tr.events {
+        for e in &self.events {
             shapes.push(HessianBlockShape {
                 vars: e.vars.clone(),
                 convex: false,
             });
         }
         shapes.push(HessianBlockShape {
-            vars: tr.objective.vars.clone(),
+            vars: self.objective.vars.clone(),
             convex: false,
         });
-        for (p, l) in tr.layout.iter().enumerate() {
+        for (p, l) in self.layout.iter().enumerate() {
             if ocp.phases[p].control_smoothing > 0.0 && l.nu > 0 {
                 for j in 0..l.npts - 1 {
                     let vars = (0..l.nu)
@@ -473,8 +514,7 @@ impl<'a> Transcription<'a> {
                 }
             }
         }
-        tr.shapes = shapes;
-        Ok(tr)
+        shapes
     }
 
     fn event_layout(&self, vars: &[EventVar], name: &str) -> Result<EventLayout> {
@@ -710,6 +750,96 @@ impl<'a> Transcription<'a> {
         Ok(())
     }
 
+    /// Walks the Hermite–Simpson defect rows of phase `p` (the interpolation rows, then the
+    /// quadrature rows, segment by segment), emitting (row, col, value).
+    fn walk_defect_jacobian(&self, p: usize, x: &[f64], emit: &mut dyn FnMut(usize, usize, f64)) {
+        let l = &self.layout[p];
+        let ph = &self.ocp.phases[p];
+        let d = &self.data[p];
+        let (nx, nu) = (l.nx, l.nu);
+        let sx: Vec<f64> = ph.state_scaling.iter().map(|s| s.scale).collect();
+        let su: Vec<f64> = ph.control_scaling.iter().map(|s| s.scale).collect();
+        let st = ph.duration_scaling.scale;
+        let t = self.duration(p, x);
+        let a = |j: usize, i: usize, k: usize| d.a[j * nx * nx + i * nx + k];
+        let b = |j: usize, i: usize, k: usize| d.b[j * nx * nu + i * nu + k];
+        let f = |j: usize, i: usize| d.f[j * nx + i];
+        for (k, &sig) in l.sigma.iter().enumerate() {
+            let h = sig * t;
+            let (j0, jm, j1) = (2 * k, 2 * k + 1, 2 * k + 2);
+            let r0 = l.defect_row + 2 * k * nx;
+            for i in 0..nx {
+                let r = r0 + i;
+                let di = ph.defect_scale[i];
+                for q in 0..nx {
+                    if q == i || l.spx[i * nx + q] {
+                        let dl = if q == i { -0.5 } else { 0.0 };
+                        emit(r, l.xv(j0, q), (dl - h / 8.0 * a(j0, i, q)) * sx[q] / di);
+                    }
+                }
+                for q in 0..nu {
+                    if l.spu[i * nu + q] {
+                        emit(r, l.uv(j0, q), -h / 8.0 * b(j0, i, q) * su[q] / di);
+                    }
+                }
+                emit(r, l.xv(jm, i), sx[i] / di);
+                for q in 0..nx {
+                    if q == i || l.spx[i * nx + q] {
+                        let dl = if q == i { -0.5 } else { 0.0 };
+                        emit(r, l.xv(j1, q), (dl + h / 8.0 * a(j1, i, q)) * sx[q] / di);
+                    }
+                }
+                for q in 0..nu {
+                    if l.spu[i * nu + q] {
+                        emit(r, l.uv(j1, q), h / 8.0 * b(j1, i, q) * su[q] / di);
+                    }
+                }
+                emit(r, l.t_var, -sig / 8.0 * (f(j0, i) - f(j1, i)) * st / di);
+            }
+            for i in 0..nx {
+                let r = r0 + nx + i;
+                let di = ph.defect_scale[i];
+                for q in 0..nx {
+                    if q == i || l.spx[i * nx + q] {
+                        let dl = if q == i { -1.0 } else { 0.0 };
+                        emit(r, l.xv(j0, q), (dl - h / 6.0 * a(j0, i, q)) * sx[q] / di);
+                    }
+                }
+                for q in 0..nu {
+                    if l.spu[i * nu + q] {
+                        emit(r, l.uv(j0, q), -h / 6.0 * b(j0, i, q) * su[q] / di);
+                    }
+                }
+                for q in 0..nx {
+                    if l.spx[i * nx + q] {
+                        emit(r, l.xv(jm, q), -4.0 * h / 6.0 * a(jm, i, q) * sx[q] / di);
+                    }
+                }
+                for q in 0..nu {
+                    if l.spu[i * nu + q] {
+                        emit(r, l.uv(jm, q), -4.0 * h / 6.0 * b(jm, i, q) * su[q] / di);
+                    }
+                }
+                for q in 0..nx {
+                    if q == i || l.spx[i * nx + q] {
+                        let dl = if q == i { 1.0 } else { 0.0 };
+                        emit(r, l.xv(j1, q), (dl - h / 6.0 * a(j1, i, q)) * sx[q] / di);
+                    }
+                }
+                for q in 0..nu {
+                    if l.spu[i * nu + q] {
+                        emit(r, l.uv(j1, q), -h / 6.0 * b(j1, i, q) * su[q] / di);
+                    }
+                }
+                emit(
+                    r,
+                    l.t_var,
+                    -sig / 6.0 * (f(j0, i) + 4.0 * f(jm, i) + f(j1, i)) * st / di,
+                );
+            }
+        }
+    }
+
     /// Walks the Jacobian in structure order, emitting (row, col, value) from the cached data.
     fn walk_jacobian(&self, x: &[f64], emit: &mut dyn FnMut(usize, usize, f64)) {
         for (p, l) in self.layout.iter().enumerate() {
@@ -718,85 +848,7 @@ impl<'a> Transcription<'a> {
             let (nx, nu) = (l.nx, l.nu);
             let sx: Vec<f64> = ph.state_scaling.iter().map(|s| s.scale).collect();
             let su: Vec<f64> = ph.control_scaling.iter().map(|s| s.scale).collect();
-            let st = ph.duration_scaling.scale;
-            let t = self.duration(p, x);
-            let a = |j: usize, i: usize, k: usize| d.a[j * nx * nx + i * nx + k];
-            let b = |j: usize, i: usize, k: usize| d.b[j * nx * nu + i * nu + k];
-            let f = |j: usize, i: usize| d.f[j * nx + i];
-            for (k, &sig) in l.sigma.iter().enumerate() {
-                let h = sig * t;
-                let (j0, jm, j1) = (2 * k, 2 * k + 1, 2 * k + 2);
-                let r0 = l.defect_row + 2 * k * nx;
-                for i in 0..nx {
-                    let r = r0 + i;
-                    let di = ph.defect_scale[i];
-                    for q in 0..nx {
-                        if q == i || l.spx[i * nx + q] {
-                            let dl = if q == i { -0.5 } else { 0.0 };
-                            emit(r, l.xv(j0, q), (dl - h / 8.0 * a(j0, i, q)) * sx[q] / di);
-                        }
-                    }
-                    for q in 0..nu {
-                        if l.spu[i * nu + q] {
-                            emit(r, l.uv(j0, q), -h / 8.0 * b(j0, i, q) * su[q] / di);
-                        }
-                    }
-                    emit(r, l.xv(jm, i), sx[i] / di);
-                    for q in 0..nx {
-                        if q == i || l.spx[i * nx + q] {
-                            let dl = if q == i { -0.5 } else { 0.0 };
-                            emit(r, l.xv(j1, q), (dl + h / 8.0 * a(j1, i, q)) * sx[q] / di);
-                        }
-                    }
-                    for q in 0..nu {
-                        if l.spu[i * nu + q] {
-                            emit(r, l.uv(j1, q), h / 8.0 * b(j1, i, q) * su[q] / di);
-                        }
-                    }
-                    emit(r, l.t_var, -sig / 8.0 * (f(j0, i) - f(j1, i)) * st / di);
-                }
-                for i in 0..nx {
-                    let r = r0 + nx + i;
-                    let di = ph.defect_scale[i];
-                    for q in 0..nx {
-                        if q == i || l.spx[i * nx + q] {
-                            let dl = if q == i { -1.0 } else { 0.0 };
-                            emit(r, l.xv(j0, q), (dl - h / 6.0 * a(j0, i, q)) * sx[q] / di);
-                        }
-                    }
-                    for q in 0..nu {
-                        if l.spu[i * nu + q] {
-                            emit(r, l.uv(j0, q), -h / 6.0 * b(j0, i, q) * su[q] / di);
-                        }
-                    }
-                    for q in 0..nx {
-                        if l.spx[i * nx + q] {
-                            emit(r, l.xv(jm, q), -4.0 * h / 6.0 * a(jm, i, q) * sx[q] / di);
-                        }
-                    }
-                    for q in 0..nu {
-                        if l.spu[i * nu + q] {
-                            emit(r, l.uv(jm, q), -4.0 * h / 6.0 * b(jm, i, q) * su[q] / di);
-                        }
-                    }
-                    for q in 0..nx {
-                        if q == i || l.spx[i * nx + q] {
-                            let dl = if q == i { 1.0 } else { 0.0 };
-                            emit(r, l.xv(j1, q), (dl - h / 6.0 * a(j1, i, q)) * sx[q] / di);
-                        }
-                    }
-                    for q in 0..nu {
-                        if l.spu[i * nu + q] {
-                            emit(r, l.uv(j1, q), -h / 6.0 * b(j1, i, q) * su[q] / di);
-                        }
-                    }
-                    emit(
-                        r,
-                        l.t_var,
-                        -sig / 6.0 * (f(j0, i) + 4.0 * f(jm, i) + f(j1, i)) * st / di,
-                    );
-                }
-            }
+            self.walk_defect_jacobian(p, x, emit);
             let np = l.np;
             for (pi, &j) in l.path_pts.iter().enumerate() {
                 for i in 0..np {
@@ -1143,6 +1195,261 @@ impl<'a> Transcription<'a> {
     }
 }
 
+/// The physical-unit sizes and variable scales of one phase, and the gradient of the weighted
+/// dynamics and path functions at one point in the scaled variables (x, u).
+struct PointGradient<'s> {
+    nx: usize,
+    nu: usize,
+    np: usize,
+    nv: usize,
+    /// Scales of the phase's states and controls.
+    sc: &'s [f64],
+}
+
+impl PointGradient<'_> {
+    /// `gf = ∇(wᵀ f)` and `gc = ∇(μᵀ c)` in the scaled (x, u) of one point, from the Jacobians
+    /// `f_jac = (∂f/∂x, ∂f/∂u)` and `c_jac = (∂c/∂x, ∂c/∂u)` (row-major).
+    fn of(
+        &self,
+        f_jac: (&[f64], &[f64]),
+        c_jac: (&[f64], &[f64]),
+        w: &[f64],
+        mu: &[f64],
+        out: (&mut [f64], &mut [f64]),
+    ) {
+        let (nx, nu, np) = (self.nx, self.nu, self.np);
+        let ((a, b), (ca, cb), (gf, gc)) = (f_jac, c_jac, out);
+        for q in 0..self.nv {
+            let mut sf = 0.0;
+            let mut scn = 0.0;
+            for i in 0..nx {
+                sf += w[i]
+                    * if q < nx {
+                        a[i * nx + q]
+                    } else {
+                        b[i * nu + q - nx]
+                    };
+            }
+            for i in 0..np {
+                scn += mu[i]
+                    * if q < nx {
+                        ca[i * nx + q]
+                    } else {
+                        cb[i * nu + q - nx]
+                    };
+            }
+            gf[q] = sf * self.sc[q];
+            gc[q] = scn * self.sc[q];
+        }
+    }
+}
+
+impl Transcription<'_> {
+    /// The scales of phase `p`'s states and controls.
+    fn variable_scales(&self, p: usize) -> Vec<f64> {
+        let ph = &self.ocp.phases[p];
+        ph.state_scaling
+            .iter()
+            .chain(&ph.control_scaling)
+            .map(|s| s.scale)
+            .collect()
+    }
+
+    /// The Hessian blocks of phase `p`'s collocation points, from block `bi` on; returns the
+    /// index after them. Block j is over (x_j, u_j, T): the Lagrangian term of point j is
+    /// T·Σ_i w_i f_i(x_j, u_j) + μ_j·c(x_j, u_j), with w_i the defect multipliers times the
+    /// Hermite–Simpson weights; its (x, u) block is the forward difference of the exact
+    /// gradients (one Jacobian evaluation per variable), its T column the gradient of w·f.
+    fn point_hessian_blocks(
+        &self,
+        p: usize,
+        x: &[f64],
+        lambda: &[f64],
+        blocks: &mut [Vec<f64>],
+        mut bi: usize,
+    ) -> std::result::Result<usize, EvalError> {
+        let delta = 1e-6;
+        let l = &self.layout[p];
+        let ph = &self.ocp.phases[p];
+        let (nx, nu, np, nv) = (l.nx, l.nu, l.np, l.nv);
+        let t = self.duration(p, x);
+        let st = ph.duration_scaling.scale;
+        let sc = self.variable_scales(p);
+        let grad = PointGradient {
+            nx,
+            nu,
+            np,
+            nv,
+            sc: &sc,
+        };
+        // weights of f at each point: Lagrangian term T·Σ_i w_i f_i(x_j, u_j)
+        let mut w = vec![0.0; l.npts * nx];
+        for (k, &sig) in l.sigma.iter().enumerate() {
+            let r0 = l.defect_row + 2 * k * nx;
+            for i in 0..nx {
+                let lm = lambda[r0 + i] / ph.defect_scale[i];
+                let ls = lambda[r0 + nx + i] / ph.defect_scale[i];
+                w[2 * k * nx + i] += sig * (-lm / 8.0 - ls / 6.0);
+                w[(2 * k + 1) * nx + i] += sig * (-4.0 * ls / 6.0);
+                w[(2 * k + 2) * nx + i] += sig * (lm / 8.0 - ls / 6.0);
+            }
+        }
+        let mut mu = vec![0.0; l.npts * np];
+        for (pi, &j) in l.path_pts.iter().enumerate() {
+            for i in 0..np {
+                mu[j * np + i] = lambda[l.path_row + pi * np + i] / ph.path_scale[i];
+            }
+        }
+        let mut xs = vec![0.0; nx];
+        let mut us = vec![0.0; nu];
+        let (mut f, mut a, mut b) = (vec![0.0; nx], vec![0.0; nx * nx], vec![0.0; nx * nu]);
+        let (mut c, mut ca, mut cb) = (vec![0.0; np], vec![0.0; np * nx], vec![0.0; np * nu]);
+        let d = &self.data[p];
+        let (mut gf0, mut gc0) = (vec![0.0; nv], vec![0.0; nv]);
+        let (mut gf1, mut gc1) = (vec![0.0; nv], vec![0.0; nv]);
+        for j in 0..l.npts {
+            let blk = &mut blocks[bi];
+            bi += 1;
+            blk.iter_mut().for_each(|v| *v = 0.0);
+            let wj = &w[j * nx..(j + 1) * nx];
+            let mj = &mu[j * np..(j + 1) * np];
+            grad.of(
+                (
+                    &d.a[j * nx * nx..(j + 1) * nx * nx],
+                    &d.b[j * nx * nu..(j + 1) * nx * nu],
+                ),
+                (
+                    &d.ca[j * np * nx..(j + 1) * np * nx],
+                    &d.cb[j * np * nu..(j + 1) * np * nu],
+                ),
+                wj,
+                mj,
+                (&mut gf0, &mut gc0),
+            );
+            let k = nv + 1;
+            for q in 0..nv {
+                blk[q * k + nv] = st * gf0[q];
+                blk[nv * k + q] = blk[q * k + nv];
+            }
+            self.phys_state(p, x, j, &mut xs);
+            self.phys_control(p, x, j, &mut us);
+            for q in 0..nv {
+                let step = delta * sc[q];
+                if q < nx {
+                    xs[q] += step;
+                } else {
+                    us[q - nx] += step;
+                }
+                let r = self.eval_point(
+                    p, &xs, &us, &mut f, &mut a, &mut b, &mut c, &mut ca, &mut cb,
+                );
+                if q < nx {
+                    xs[q] -= step;
+                } else {
+                    us[q - nx] -= step;
+                }
+                r?;
+                grad.of((&a, &b), (&ca, &cb), wj, mj, (&mut gf1, &mut gc1));
+                for r2 in 0..nv {
+                    blk[q * k + r2] = (t * (gf1[r2] - gf0[r2]) + (gc1[r2] - gc0[r2])) / delta;
+                }
+            }
+            symmetrise(blk, k);
+        }
+        Ok(bi)
+    }
+
+    /// The Hessian blocks of phase `p`'s interior path points, from block `bi` on; returns the
+    /// index after them. The block of a point at weights w over its segment's three points is
+    /// (w wᵀ) ⊗ ∇²(μ·c), ∇² the forward difference of the exact path Jacobian.
+    fn interior_hessian_blocks(
+        &self,
+        p: usize,
+        x: &[f64],
+        lambda: &[f64],
+        blocks: &mut [Vec<f64>],
+        mut bi: usize,
+    ) -> std::result::Result<usize, EvalError> {
+        let delta = 1e-6;
+        let l = &self.layout[p];
+        let ph = &self.ocp.phases[p];
+        let (nx, nu, np, nv) = (l.nx, l.nu, l.np, l.nv);
+        let sc = self.variable_scales(p);
+        let grad = PointGradient {
+            nx,
+            nu,
+            np,
+            nv,
+            sc: &sc,
+        };
+        let mut xs = vec![0.0; nx];
+        let mut us = vec![0.0; nu];
+        // the dynamics carry no weight at an interior path point: zero Jacobians and weights
+        let (a, b) = (vec![0.0; nx * nx], vec![0.0; nx * nu]);
+        let (mut c, mut ca, mut cb) = (vec![0.0; np], vec![0.0; np * nx], vec![0.0; np * nu]);
+        let d = &self.data[p];
+        let (mut gf0, mut gc0) = (vec![0.0; nv], vec![0.0; nv]);
+        let (mut gf1, mut gc1) = (vec![0.0; nv], vec![0.0; nv]);
+        let zero_w = vec![0.0; nx];
+        let mut hq = vec![0.0; nv * nv];
+        for (qi, (seg, wq)) in l.qpts.iter().enumerate() {
+            let blk = &mut blocks[bi];
+            bi += 1;
+            blk.iter_mut().for_each(|v| *v = 0.0);
+            let nq = l.qrows.len();
+            let mut mq = vec![0.0; np];
+            for (ii, &i) in l.qrows.iter().enumerate() {
+                mq[i] = lambda[l.qpath_row + qi * nq + ii] / ph.path_scale[i];
+            }
+            if mq.iter().all(|v| *v == 0.0) {
+                continue;
+            }
+            grad.of(
+                (&a, &b),
+                (
+                    &d.qca[qi * np * nx..(qi + 1) * np * nx],
+                    &d.qcb[qi * np * nu..(qi + 1) * np * nu],
+                ),
+                &zero_w,
+                &mq,
+                (&mut gf0, &mut gc0),
+            );
+            self.interpolated_point(p, x, *seg, wq, &mut xs, &mut us);
+            for q in 0..nv {
+                let step = delta * sc[q];
+                if q < nx {
+                    xs[q] += step;
+                } else {
+                    us[q - nx] += step;
+                }
+                let r = self.eval_path(p, &xs, &us, &mut c, &mut ca, &mut cb);
+                if q < nx {
+                    xs[q] -= step;
+                } else {
+                    us[q - nx] -= step;
+                }
+                r?;
+                grad.of((&a, &b), (&ca, &cb), &zero_w, &mq, (&mut gf1, &mut gc1));
+                for r2 in 0..nv {
+                    hq[q * nv + r2] = (gc1[r2] - gc0[r2]) / delta;
+                }
+            }
+            let kk = 3 * nv;
+            for (ia, wa) in wq.iter().enumerate() {
+                for (ib, wb) in wq.iter().enumerate() {
+                    for q in 0..nv {
+                        for r2 in 0..nv {
+                            blk[(ia * nv + q) * kk + ib * nv + r2] = wa * wb * hq[q * nv + r2];
+                        }
+                    }
+                }
+            }
+            symmetrise(blk, kk);
+        }
+        Ok(bi)
+    }
+}
+
 fn symmetrise(m: &mut [f64], k: usize) {
     for i in 0..k {
         for j in 0..i {
@@ -1318,181 +1625,10 @@ impl Nlp for Transcription<'_> {
         blocks: &mut [Vec<f64>],
     ) -> std::result::Result<(), EvalError> {
         self.ensure(x)?;
-        let delta = 1e-6;
         let mut bi = 0;
-        for (p, l) in self.layout.iter().enumerate() {
-            let ph = &self.ocp.phases[p];
-            let (nx, nu, np, nv) = (l.nx, l.nu, l.np, l.nv);
-            let t = self.duration(p, x);
-            let st = ph.duration_scaling.scale;
-            let sc: Vec<f64> = ph
-                .state_scaling
-                .iter()
-                .chain(&ph.control_scaling)
-                .map(|s| s.scale)
-                .collect();
-            // weights of f at each point: Lagrangian term T·Σ_i w_i f_i(x_j, u_j)
-            let mut w = vec![0.0; l.npts * nx];
-            for (k, &sig) in l.sigma.iter().enumerate() {
-                let r0 = l.defect_row + 2 * k * nx;
-                for i in 0..nx {
-                    let lm = lambda[r0 + i] / ph.defect_scale[i];
-                    let ls = lambda[r0 + nx + i] / ph.defect_scale[i];
-                    w[2 * k * nx + i] += sig * (-lm / 8.0 - ls / 6.0);
-                    w[(2 * k + 1) * nx + i] += sig * (-4.0 * ls / 6.0);
-                    w[(2 * k + 2) * nx + i] += sig * (lm / 8.0 - ls / 6.0);
-                }
-            }
-            let mut mu = vec![0.0; l.npts * np];
-            for (pi, &j) in l.path_pts.iter().enumerate() {
-                for i in 0..np {
-                    mu[j * np + i] = lambda[l.path_row + pi * np + i] / ph.path_scale[i];
-                }
-            }
-            let mut xs = vec![0.0; nx];
-            let mut us = vec![0.0; nu];
-            let (mut f, mut a, mut b) = (vec![0.0; nx], vec![0.0; nx * nx], vec![0.0; nx * nu]);
-            let (mut c, mut ca, mut cb) = (vec![0.0; np], vec![0.0; np * nx], vec![0.0; np * nu]);
-            // gradient in scaled (x, u) of T·w·f and of mu·c
-            let grad_of = |a: &[f64],
-                           b: &[f64],
-                           ca: &[f64],
-                           cb: &[f64],
-                           wj: &[f64],
-                           mj: &[f64],
-                           gf: &mut [f64],
-                           gc: &mut [f64]| {
-                for q in 0..nv {
-                    let mut sf = 0.0;
-                    let mut scn = 0.0;
-                    for i in 0..nx {
-                        sf += wj[i]
-                            * if q < nx {
-                                a[i * nx + q]
-                            } else {
-                                b[i * nu + q - nx]
-                            };
-                    }
-                    for i in 0..np {
-                        scn += mj[i]
-                            * if q < nx {
-                                ca[i * nx + q]
-                            } else {
-                                cb[i * nu + q - nx]
-                            };
-                    }
-                    gf[q] = sf * sc[q];
-                    gc[q] = scn * sc[q];
-                }
-            };
-            let d = &self.data[p];
-            let mut gf0 = vec![0.0; nv];
-            let mut gc0 = vec![0.0; nv];
-            let mut gf1 = vec![0.0; nv];
-            let mut gc1 = vec![0.0; nv];
-            for j in 0..l.npts {
-                let blk = &mut blocks[bi];
-                bi += 1;
-                blk.iter_mut().for_each(|v| *v = 0.0);
-                let wj = &w[j * nx..(j + 1) * nx];
-                let mj = &mu[j * np..(j + 1) * np];
-                grad_of(
-                    &d.a[j * nx * nx..(j + 1) * nx * nx],
-                    &d.b[j * nx * nu..(j + 1) * nx * nu],
-                    &d.ca[j * np * nx..(j + 1) * np * nx],
-                    &d.cb[j * np * nu..(j + 1) * np * nu],
-                    wj,
-                    mj,
-                    &mut gf0,
-                    &mut gc0,
-                );
-                let k = nv + 1;
-                for q in 0..nv {
-                    blk[q * k + nv] = st * gf0[q];
-                    blk[nv * k + q] = blk[q * k + nv];
-                }
-                self.phys_state(p, x, j, &mut xs);
-                self.phys_control(p, x, j, &mut us);
-                for q in 0..nv {
-                    let step = delta * sc[q];
-                    if q < nx {
-                        xs[q] += step;
-                    } else {
-                        us[q - nx] += step;
-                    }
-                    let r = self.eval_point(
-                        p, &xs, &us, &mut f, &mut a, &mut b, &mut c, &mut ca, &mut cb,
-                    );
-                    if q < nx {
-                        xs[q] -= step;
-                    } else {
-                        us[q - nx] -= step;
-                    }
-                    r?;
-                    grad_of(&a, &b, &ca, &cb, wj, mj, &mut gf1, &mut gc1);
-                    for r2 in 0..nv {
-                        blk[q * k + r2] = (t * (gf1[r2] - gf0[r2]) + (gc1[r2] - gc0[r2])) / delta;
-                    }
-                }
-                symmetrise(blk, k);
-            }
-            // interior path points: (w wᵀ) ⊗ ∇²(μ·c) over the segment's three points
-            let zero_w = vec![0.0; nx];
-            let mut hq = vec![0.0; nv * nv];
-            for (qi, (seg, wq)) in l.qpts.iter().enumerate() {
-                let blk = &mut blocks[bi];
-                bi += 1;
-                blk.iter_mut().for_each(|v| *v = 0.0);
-                let nq = l.qrows.len();
-                let mut mq = vec![0.0; np];
-                for (ii, &i) in l.qrows.iter().enumerate() {
-                    mq[i] = lambda[l.qpath_row + qi * nq + ii] / ph.path_scale[i];
-                }
-                if mq.iter().all(|v| *v == 0.0) {
-                    continue;
-                }
-                grad_of(
-                    &a,
-                    &b,
-                    &d.qca[qi * np * nx..(qi + 1) * np * nx],
-                    &d.qcb[qi * np * nu..(qi + 1) * np * nu],
-                    &zero_w,
-                    &mq,
-                    &mut gf0,
-                    &mut gc0,
-                );
-                self.interpolated_point(p, x, *seg, wq, &mut xs, &mut us);
-                for q in 0..nv {
-                    let step = delta * sc[q];
-                    if q < nx {
-                        xs[q] += step;
-                    } else {
-                        us[q - nx] += step;
-                    }
-                    let r = self.eval_path(p, &xs, &us, &mut c, &mut ca, &mut cb);
-                    if q < nx {
-                        xs[q] -= step;
-                    } else {
-                        us[q - nx] -= step;
-                    }
-                    r?;
-                    grad_of(&a, &b, &ca, &cb, &zero_w, &mq, &mut gf1, &mut gc1);
-                    for r2 in 0..nv {
-                        hq[q * nv + r2] = (gc1[r2] - gc0[r2]) / delta;
-                    }
-                }
-                let kk = 3 * nv;
-                for (ia, wa) in wq.iter().enumerate() {
-                    for (ib, wb) in wq.iter().enumerate() {
-                        for q in 0..nv {
-                            for r2 in 0..nv {
-                                blk[(ia * nv + q) * kk + ib * nv + r2] = wa * wb * hq[q * nv + r2];
-                            }
-                        }
-                    }
-                }
-                symmetrise(blk, kk);
-            }
+        for p in 0..self.layout.len() {
+            bi = self.point_hessian_blocks(p, x, lambda, blocks, bi)?;
+            bi = self.interior_hessian_blocks(p, x, lambda, blocks, bi)?;
         }
         for (e, el) in self.events.iter().enumerate() {
             let wv: Vec<f64> = (0..el.nout)

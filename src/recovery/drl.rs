@@ -1,8 +1,10 @@
 //! The downrange-landing (DRL) optimal-control problem (SPEC §3; seed 001 §4.1, Table 1).
 //!
 //! Phases (burning ones marked *): ballistic arc, entry burn*, aerodynamic coast, landing
-//! burn*; the "without entry burn" structure drops the entry burn. Both structures are solved
-//! and the better kept (SPEC §3, "Phases that may vanish"); the report says which won.
+//! burn*. With `solver.entry_burn_min_s = 0` (default) the entry burn is a phase whose duration
+//! may vanish and one problem covers both structures; with a minimum burn the "without entry
+//! burn" structure (the entry burn dropped) is solved as well and the better kept (SPEC §3,
+//! "Phases that may vanish"); the report says which structure was flown.
 //!
 //! ```text
 //!   maximise   m(t_f)
@@ -171,7 +173,7 @@ fn build_drl_from(
 /// propagation that fails — is a status in the result.
 pub fn solve_drl(cfg: &Config, inputs: &MecoInputs) -> Result<RecoverySolution> {
     check_inputs(inputs)?;
-    let dynm = Arc::new(crate::aero::dynamics_for(cfg)?);
+    let dynm = Arc::new(crate::dynamics::RecoveryDynamics::from_config(cfg)?);
     solve_drl_with(cfg, inputs, &dynm, &DrlOptions::from_config(cfg))
 }
 
@@ -251,7 +253,7 @@ mod tests {
 
     fn setup() -> (Config, Arc<RecoveryDynamics>, [f64; NX]) {
         let cfg = Config::default();
-        let dynm = Arc::new(crate::aero::dynamics_for(&cfg).unwrap());
+        let dynm = Arc::new(crate::dynamics::RecoveryDynamics::from_config(&cfg).unwrap());
         let inputs = MecoInputs {
             strategy: Strategy::Drl,
             velocity_m_s: 1900.0,

@@ -638,7 +638,7 @@ mod tests {
     #[test]
     fn lift_up_axis_lifts_up() {
         let cfg = Config::default();
-        let dynm = crate::aero::dynamics_for(&cfg).unwrap();
+        let dynm = crate::dynamics::RecoveryDynamics::from_config(&cfg).unwrap();
         let r = 6_378_000.0 + 30_000.0;
         let x = [r, 0.0, 0.0, -600.0, 300.0, 100.0, 1200.0];
         let alpha = 10f64.to_radians();
@@ -659,7 +659,7 @@ mod tests {
     #[test]
     fn guidance_reaches_the_ground_near_rest() {
         let cfg = Config::default();
-        let dynm = crate::aero::dynamics_for(&cfg).unwrap();
+        let dynm = crate::dynamics::RecoveryDynamics::from_config(&cfg).unwrap();
         let inputs = MecoInputs {
             strategy: Strategy::Drl,
             velocity_m_s: 1900.0,
@@ -711,7 +711,7 @@ mod tests {
     #[test]
     fn steep_fast_descent_raises_the_entry_burn() {
         let cfg = Config::default();
-        let dynm = crate::aero::dynamics_for(&cfg).unwrap();
+        let dynm = crate::dynamics::RecoveryDynamics::from_config(&cfg).unwrap();
         let inputs = MecoInputs {
             strategy: Strategy::Drl,
             velocity_m_s: 2150.0,

@@ -6,7 +6,7 @@ use crate::nlp::Status;
 
 use super::assess::assess;
 use super::options::RecoveryOptions;
-use super::pipeline::solve_with_restarts;
+use super::restarts::solve_with_restarts;
 use super::problem::RecoveryProblem;
 use super::solution::RecoverySolution;
 

@@ -27,6 +27,7 @@ pub mod phase;
 pub mod pipeline;
 pub mod problem;
 pub mod refine;
+mod restarts;
 pub mod rtls;
 pub mod rtls_guess;
 pub mod solution;

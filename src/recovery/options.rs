@@ -8,7 +8,25 @@ use crate::nlp::SqpSettings;
 
 use super::guess::GuidanceSettings;
 use super::rtls_guess::BoostbackSettings;
-use super::solution::Structure;
+
+/// Entry-burn structure of a recovery solve.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Structure {
+    /// With an entry burn of at least `solver.entry_burn_min_s`.
+    WithEntryBurn,
+    /// Without an entry burn (the aerodynamic coast follows the ballistic arc).
+    WithoutEntryBurn,
+}
+
+impl Structure {
+    /// Lower-case name.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Structure::WithEntryBurn => "with_entry_burn",
+            Structure::WithoutEntryBurn => "without_entry_burn",
+        }
+    }
+}
 
 /// Options of a recovery solve (DRL and RTLS).
 #[derive(Clone, Debug, PartialEq)]

@@ -381,7 +381,7 @@ mod tests {
 
     fn phases() -> Vec<RecoveryPhase> {
         let cfg = Config::default();
-        let dynm = Arc::new(crate::aero::dynamics_for(&cfg).unwrap());
+        let dynm = Arc::new(crate::dynamics::RecoveryDynamics::from_config(&cfg).unwrap());
         let lim = PathLimits {
             max_dynamic_pressure_pa: 150e3,
             max_heat_flux_w_m2: 200e3,

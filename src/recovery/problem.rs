@@ -32,9 +32,8 @@ use crate::ocp::{
     Scaling,
 };
 
-use super::options::RecoveryOptions;
+use super::options::{RecoveryOptions, Structure};
 use super::phase::{AttitudeMode, PathRow, RecoveryPhase};
-use super::solution::Structure;
 
 /// Name of the entry-burn phase in both strategies' problems.
 pub const ENTRY_BURN_PHASE: &str = "entry burn";

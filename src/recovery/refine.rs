@@ -61,7 +61,7 @@ use crate::verify::{verify_solution, SegmentVerification, Verification};
 
 use super::assess::{assess, Assessment};
 use super::options::RecoveryOptions;
-use super::pipeline::solve_with_restarts;
+use super::restarts::solve_with_restarts;
 use super::problem::RecoveryProblem;
 use super::solution::Attempt;
 

@@ -10,6 +10,7 @@ use crate::ocp::OcpSolution;
 
 use super::assess::{PeakLoads, TouchdownReport};
 use super::phase::RecoveryPhase;
+pub use super::options::Structure;
 
 /// Errors of the recovery problems (malformed input; numerical outcomes are statuses).
 #[derive(Debug, thiserror::Error)]
@@ -35,25 +36,6 @@ pub enum RecoveryError {
 
 /// Result type of the recovery module.
 pub type Result<T> = std::result::Result<T, RecoveryError>;
-
-/// Entry-burn structure of a recovery solve.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Structure {
-    /// With an entry burn of at least `solver.entry_burn_min_s`.
-    WithEntryBurn,
-    /// Without an entry burn (the aerodynamic coast follows the ballistic arc).
-    WithoutEntryBurn,
-}
-
-impl Structure {
-    /// Lower-case name.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Structure::WithEntryBurn => "with_entry_burn",
-            Structure::WithoutEntryBurn => "without_entry_burn",
-        }
-    }
-}
 
 /// Summary of one structure's solve.
 #[derive(Clone, Debug, PartialEq)]

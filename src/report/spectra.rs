@@ -166,7 +166,7 @@ pub fn entry_corridor(
 }
 
 /// The trimmed aerodynamic model of `cfg` for the corridor's n_x curve, chosen as the dynamics
-/// choose it ([`crate::aero::dynamics_for`]): the configured trimmed table, else the built-in
+/// choose it ([`crate::dynamics::RecoveryDynamics::from_config`]): the configured trimmed table, else the built-in
 /// model, else the configured geometry's table built in memory; `None` when aerodynamics are off.
 pub fn aero_for_corridor(cfg: &Config) -> Result<Option<crate::aero::TrimmedAero>> {
     use crate::aero::{

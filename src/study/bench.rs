@@ -22,7 +22,7 @@ use rayon::prelude::*;
 use crate::config::{Config, Strategy};
 use crate::meco::MecoInputs;
 
-use super::design::Sample;
+use crate::batch::design::Sample;
 use super::record::{DrlTag, RtlsTag, SolveProfile, SolveRecord};
 use super::solve::StudySolver;
 use crate::batch::{SampleSolver, WarmTree};

@@ -1,8 +1,8 @@
-//! The study pipeline: the design of experiments of each strategy, and (as they land) the batch
-//! of solves, the surrogate fit, the maps and the comparison.
+//! The study pipeline: the design of experiments of each strategy ([`crate::batch::design`]),
+//! the batch of solves, the surrogate fit, the maps and the comparison.
 
 pub mod bench;
-pub mod design;
+pub use crate::batch::design;
 pub mod fit;
 pub mod maps;
 pub mod record;

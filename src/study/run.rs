@@ -20,7 +20,8 @@ use crate::batch::{final_records, run_batch, BatchOptions, BatchSummary};
 use crate::config::{Config, Strategy};
 use crate::surrogate::{RbfParams, Surrogate};
 
-use super::design::{write_atomic, StudyDesign};
+use crate::batch::design::StudyDesign;
+use crate::table::write_atomic;
 use super::fit::{fit_study, FitReport};
 use super::record::{DrlTag, RtlsTag, SolveRecord, Tagged};
 use super::solve::StudySolver;

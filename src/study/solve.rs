@@ -22,8 +22,8 @@
 //!   the landing-burn thrust fraction — are the `k`-th point of a seeded Latin hypercube over
 //!   their ranges ([`multistart_guidance`]; after the `starts_per_sample` starts of `solve`).
 //! * The record's margin is m_f − m_dry for a feasible solve, and m_MECO − m₀,min when the
-//!   main problem is infeasible and the minimum-MECO-mass problem converged (status `optimal`,
-//!   `feasible` false, SPEC §3); a point where neither converged keeps a NaN margin and counts
+//!   main problem is infeasible and the minimum-MECO-mass problem converged (status
+//!   `infeasible`, `feasible` false, SPEC §3); a point where neither converged keeps a NaN margin and counts
 //!   as failed for the surrogate (its nearest-neighbour veto, [`super::fit`]).
 //! * Every solution is re-propagated ([`crate::verify`]): the record's peak loads are those of
 //!   the propagated trajectory (between the nodes too), with its largest defects and the heat
@@ -40,7 +40,7 @@ use crate::dynamics::RecoveryDynamics;
 use crate::meco::MecoInputs;
 use crate::recovery::{RecoveryOptions, RecoverySolution};
 
-use super::design::Sample;
+use crate::batch::design::Sample;
 use super::record::{phase_names, SolveProfile, SolveRecord, StrategyTag, Tagged};
 
 /// Ranges of the guidance-law parameters the multistart varies: entry-burn start altitude, m
@@ -108,7 +108,7 @@ impl<T: StrategyTag> StudySolver<T> {
     pub fn new(cfg: &Config) -> Result<Self, crate::aero::AeroError> {
         Ok(Self {
             cfg: cfg.clone(),
-            dynm: Arc::new(crate::aero::dynamics_for(cfg)?),
+            dynm: Arc::new(crate::dynamics::RecoveryDynamics::from_config(cfg)?),
             _tag: std::marker::PhantomData,
         })
     }

@@ -5,7 +5,8 @@
 //! [`RbfModel::predict_batch`] on `n_points` pseudo-random points on one thread, and checks the
 //! fast path against [`RbfModel::predict_reference`] (library `exp`) on a subset.
 
-use super::rbf::{InputAxis, ModelSpec, OutputInfo, RbfModel, RbfParams};
+use super::rbf::RbfModel;
+use super::spec::{InputAxis, ModelSpec, OutputInfo, RbfParams};
 use super::{Result, SurrogateError};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;

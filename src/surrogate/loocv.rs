@@ -29,8 +29,8 @@
 //! [`RbfParams::regularise_ill_conditioned`] the ill-conditioned candidates are regularised in
 //! the first pass instead of rejected.
 
-use super::rbf::{factorise, factorise_with_nugget, Factorised, ModelSpec, Prepared};
-use super::rbf::{PolynomialTail, RbfParams, ShapeSearch};
+use super::factor::{factorise, factorise_with_nugget, Factorised, Prepared};
+use super::spec::{ModelSpec, PolynomialTail, RbfParams, ShapeSearch};
 use super::{Result, SurrogateError};
 use serde::{Deserialize, Serialize};
 
@@ -236,7 +236,8 @@ pub(crate) fn search(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::surrogate::rbf::{InputAxis, OutputInfo, RbfModel, Shape, ShapeSelection};
+    use crate::surrogate::rbf::RbfModel;
+    use crate::surrogate::spec::{InputAxis, OutputInfo, Shape, ShapeSelection};
 
     fn data() -> (ModelSpec, Vec<Vec<f64>>, Vec<f64>) {
         let spec = ModelSpec::from_domain(

@@ -62,7 +62,9 @@
 //! ```
 //!
 //! # Layout
-//! - [`rbf`]: model type, interpolation system, fitting, evaluation API;
+//! - [`spec`]: input axes, output, tail, shape choice, fit options and record, data checks;
+//! - `factor` (private): the interpolation system and its factorisation;
+//! - [`rbf`]: the model type, fitting, evaluation API and held-out validation;
 //! - `kernel` (private): the vectorised kernel sum and its fast `exp`;
 //! - [`loocv`]: Rippa's LOOCV errors and the search in log ε;
 //! - [`validation`]: held-out metrics (RMSE, max error, R²);
@@ -70,20 +72,23 @@
 //! - [`mod@bench`]: evaluation-throughput benchmark.
 
 pub mod bench;
+mod factor;
 mod kernel;
 pub mod loocv;
 pub mod persist;
 pub mod rbf;
+pub mod spec;
 pub mod validation;
 
 pub use bench::{eval_throughput, ThroughputReport};
 pub use loocv::{rippa_loo_errors, shape_scan, ShapeCandidate};
 pub use persist::{FeasibilityModel, Surrogate, SCHEMA_NAME, SCHEMA_VERSION};
-pub use rbf::{
-    Evaluator, FitInfo, InputAxis, ModelSpec, Normalisation, OutputInfo, PolynomialTail, RbfModel,
-    RbfParams, Shape, ShapeSearch, ShapeSelection, SolverKind,
+pub use rbf::{validate, Evaluator, RbfModel};
+pub use spec::{
+    FitInfo, InputAxis, ModelSpec, Normalisation, OutputInfo, PolynomialTail, RbfParams, Shape,
+    ShapeSearch, ShapeSelection, SolverKind,
 };
-pub use validation::{validate, ValidationMetrics};
+pub use validation::ValidationMetrics;
 
 use std::path::PathBuf;
 

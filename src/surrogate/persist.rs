@@ -33,9 +33,8 @@
 //! all numbers are finite; bounds have `lo < hi`; input names are unique; the feasibility
 //! model has the same inputs. Every failure names the file and what is wrong.
 
-use super::rbf::{
-    FitInfo, InputAxis, ModelParts, Normalisation, OutputInfo, PolynomialTail, RbfModel,
-};
+use super::rbf::{ModelParts, RbfModel};
+use super::spec::{FitInfo, InputAxis, Normalisation, OutputInfo, PolynomialTail};
 use super::validation::ValidationMetrics;
 use super::{Result, SurrogateError};
 use serde::{Deserialize, Serialize};
@@ -338,7 +337,7 @@ impl Surrogate {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::surrogate::rbf::{ModelSpec, RbfParams};
+    use crate::surrogate::spec::{ModelSpec, RbfParams};
 
     fn model() -> RbfModel {
         let spec = ModelSpec::from_domain(

@@ -9,7 +9,7 @@
 //!
 //! all in the output's units (R² dimensionless).
 
-use super::rbf::{check_points, check_values, RbfModel};
+use super::spec::check_values;
 use super::{Result, SurrogateError};
 use serde::{Deserialize, Serialize};
 
@@ -77,18 +77,6 @@ impl ValidationMetrics {
         }
         Ok(())
     }
-}
-
-/// Validates `model` on held-out `points` (physical units) with true `values`.
-pub fn validate(
-    model: &RbfModel,
-    points: &[Vec<f64>],
-    values: &[f64],
-) -> Result<ValidationMetrics> {
-    check_points(points, model.dims(), "test point")?;
-    check_values(values, points.len(), "test-point truth")?;
-    let pred = model.predict_many(points)?;
-    ValidationMetrics::from_predictions(&pred, values)
 }
 
 #[cfg(test)]

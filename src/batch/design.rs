@@ -9,12 +9,12 @@
 //! faces and 0.03 (unit coordinates) from every design point, so they measure interpolation
 //! error, not extrapolation. Every draw is seeded from `study.seed` and the strategy.
 
-use std::io::Write;
 use std::path::Path;
 
 use mecomap_sampling::{Design, DesignSpec, Domain, EseParams, LhsKind, MaximinParams, PointKind};
 
 use crate::config::{self, Config, Strategy};
+use crate::table::write_atomic;
 
 /// Margin of the test points from the faces (fraction of each axis).
 pub const TEST_MARGIN: f64 = 0.02;
@@ -225,20 +225,6 @@ impl StudyDesign {
                 source: std::io::Error::other(e.to_string()),
             })
     }
-}
-
-/// Write a file atomically: a temporary file in the same folder, fsync, then rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-    }
-    std::fs::rename(&tmp, path)
 }
 
 #[cfg(test)]
