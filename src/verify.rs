@@ -725,8 +725,19 @@ fn verify_phase(
     Ok(pv)
 }
 
+/// Elevation above the local horizontal plane and azimuth from north (clockwise, in
+/// [0°, 360°)) of the unit vector `axis` (ECEF) at the position of state `x`, in the local ENU
+/// frame of the phase's Earth figure, degrees.
+pub fn body_axis_angles_deg(rp: &RecoveryPhase, x: &[f64], axis: &[f64; 3]) -> (f64, f64) {
+    let enu = rp.dynamics.earth.geodesy.enu_at(&[x[0], x[1], x[2]]);
+    let [e, n, u] = enu.components(axis);
+    let elevation = u.clamp(-1.0, 1.0).asin().to_degrees();
+    let azimuth = e.atan2(n).to_degrees().rem_euclid(360.0);
+    (elevation, azimuth)
+}
+
 /// The column names of [`trajectory_table`], in order.
-pub const TRAJECTORY_COLUMNS: [&str; 15] = [
+pub const TRAJECTORY_COLUMNS: [&str; 17] = [
     "t_s",
     "phase",
     "latitude_deg",
@@ -742,6 +753,8 @@ pub const TRAJECTORY_COLUMNS: [&str; 15] = [
     "heat_flux_w_m2",
     "axial_load_g",
     "downrange_km",
+    "body_axis_elevation_deg",
+    "body_axis_azimuth_deg",
 ];
 
 /// The time history of a solution, sampled from the collocation interpolant (module docs) at
@@ -749,8 +762,11 @@ pub const TRAJECTORY_COLUMNS: [&str; 15] = [
 /// with the columns of [`TRAJECTORY_COLUMNS`]: time since MECO, phase name, latitude and
 /// longitude (of the Earth model's figure), altitude, Earth-relative speed, flight-path angle,
 /// heading, mass, throttle (0 while coasting; clamped to the engine's range), angle of attack,
-/// dynamic pressure, heat flux, axial load, and the great-circle distance from the MECO ground
-/// point (on the sphere of the Earth's mean radius). At a phase boundary both phases' end points
+/// dynamic pressure, heat flux, axial load, the great-circle distance from the MECO ground
+/// point (on the sphere of the Earth's mean radius), and the attitude: the body axis (from the
+/// nozzles toward the top, the thrust direction while burning) as its elevation above the local
+/// horizontal plane and its azimuth from north, clockwise, in [0°, 360°), in the local ENU frame
+/// of the figure ([`body_axis_angles_deg`]). At a phase boundary both phases' end points
 /// appear (same time, the controls may jump). A point whose state or control is not finite
 /// gives a row of NaN.
 ///
@@ -810,9 +826,10 @@ pub fn trajectory_table(phases: &[RecoveryPhase], sol: &OcpSolution, dt_s: f64) 
                 Some(i) => (ps.states[i].clone(), ps.controls[i].clone()),
                 None => (ps.state_at(t), ps.control_at(t)),
             };
-            let row: [f64; 15] = match flight(rp, &x, &u) {
+            let row: [f64; 17] = match flight(rp, &x, &u) {
                 Some(Evaluated { axis, tau, .. }) => {
                     let p = crate::propagate::point(&rp.dynamics, t, &x, &axis, tau, rp.burning);
+                    let (elevation, azimuth) = body_axis_angles_deg(rp, &x, &axis);
                     let dr = great_circle_distance_m(
                         meco.latitude_deg,
                         meco.longitude_deg,
@@ -836,10 +853,12 @@ pub fn trajectory_table(phases: &[RecoveryPhase], sol: &OcpSolution, dt_s: f64) 
                         p.heat_flux_w_m2,
                         p.axial_load_g,
                         dr / 1e3,
+                        elevation,
+                        azimuth,
                     ]
                 }
                 None => {
-                    let mut r = [f64::NAN; 15];
+                    let mut r = [f64::NAN; 17];
                     r[0] = t;
                     r
                 }

@@ -10,6 +10,7 @@ mod cli_fit_query;
 mod cli_fqa;
 mod cli_solve;
 mod dynamics_jacobian;
+mod readme_examples;
 mod recovery_checks;
 mod recovery_drl;
 mod recovery_rtls;

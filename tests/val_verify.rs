@@ -422,6 +422,23 @@ fn val_trajectory_table() {
         let want = if name == "phase 0" { 0.0 } else { tmin };
         assert!((x - want).abs() < 1e-6, "{name}: throttle {x}");
     }
+    // attitude: the angle of attack rebuilt from the body-axis angles and the velocity's FPA
+    // and heading (both in the local ENU frame), cos α = −â·v̂, matches the table's α; the
+    // tolerance (1e-3°) covers acos's ill-conditioning near α = 0 at round-off
+    let (el, az) = (col("body_axis_elevation_deg"), col("body_axis_azimuth_deg"));
+    let (fpa, hdg, aoa) = (col("fpa_deg"), col("heading_deg"), col("aoa_deg"));
+    let unit = |elev: f64, azim: f64| {
+        let (se, ce) = elev.to_radians().sin_cos();
+        let (sa, ca) = azim.to_radians().sin_cos();
+        [ce * sa, ce * ca, se]
+    };
+    for i in 0..ts.len() {
+        assert!((0.0..360.0).contains(&az[i]) && el[i].abs() <= 90.0, "row {i}");
+        let (a, v) = (unit(el[i], az[i]), unit(fpa[i], hdg[i]));
+        let cos_alpha = -(a[0] * v[0] + a[1] * v[1] + a[2] * v[2]);
+        let alpha = cos_alpha.clamp(-1.0, 1.0).acos().to_degrees();
+        assert!((alpha - aoa[i]).abs() < 1e-3, "row {i}: α {alpha} vs {}", aoa[i]);
+    }
     // heat load: trapezoid over the table vs the verification's integrated eighth state
     let q = col("heat_flux_w_m2");
     let trap: f64 = (1..ts.len())
