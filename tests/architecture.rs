@@ -519,7 +519,7 @@ fn long_functions(tree: &Tree) -> Vec<String> {
                 if n > MAX_FUNCTION_LINES {
                     long.push(format!(
                         "{}:{} {} ({n} lines)",
-                        name(&tree, m),
+                        name(tree, m),
                         i + 1,
                         toks[k + 1]
                     ));

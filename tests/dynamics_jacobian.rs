@@ -28,7 +28,8 @@ impl AeroModel for Synthetic {
 }
 
 fn trimmed_dynamics() -> RecoveryDynamics {
-    mecomap::dynamics::RecoveryDynamics::from_config(&Config::default()).expect("built-in trimmed aerodynamics")
+    mecomap::dynamics::RecoveryDynamics::from_config(&Config::default())
+        .expect("built-in trimmed aerodynamics")
 }
 
 fn dynamics(j2j4: bool) -> RecoveryDynamics {

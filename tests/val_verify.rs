@@ -433,11 +433,18 @@ fn val_trajectory_table() {
         [ce * sa, ce * ca, se]
     };
     for i in 0..ts.len() {
-        assert!((0.0..360.0).contains(&az[i]) && el[i].abs() <= 90.0, "row {i}");
+        assert!(
+            (0.0..360.0).contains(&az[i]) && el[i].abs() <= 90.0,
+            "row {i}"
+        );
         let (a, v) = (unit(el[i], az[i]), unit(fpa[i], hdg[i]));
         let cos_alpha = -(a[0] * v[0] + a[1] * v[1] + a[2] * v[2]);
         let alpha = cos_alpha.clamp(-1.0, 1.0).acos().to_degrees();
-        assert!((alpha - aoa[i]).abs() < 1e-3, "row {i}: α {alpha} vs {}", aoa[i]);
+        assert!(
+            (alpha - aoa[i]).abs() < 1e-3,
+            "row {i}: α {alpha} vs {}",
+            aoa[i]
+        );
     }
     // heat load: trapezoid over the table vs the verification's integrated eighth state
     let q = col("heat_flux_w_m2");

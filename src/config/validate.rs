@@ -76,7 +76,27 @@ impl Checker {
 /// Check a configuration; returns the first violation.
 pub(super) fn check(c: &Config) -> Result<(), Violation> {
     let mut k = Checker { first: None };
+    check_study(&mut k, c);
+    check_vehicle_body(&mut k, c);
+    check_engine(&mut k, c);
+    check_aero(&mut k, c);
+    check_environment(&mut k, c);
+    check_constraints(&mut k, c);
+    check_meco(&mut k, c);
+    check_landing(&mut k, c);
+    check_domain(&mut k, c);
+    check_sampling(&mut k, c);
+    check_solver(&mut k, c);
+    check_maps(&mut k, c);
 
+    match k.first {
+        Some(v) => Err(v),
+        None => Ok(()),
+    }
+}
+
+/// `study`: at least one strategy, each at most once, and a non-empty name.
+fn check_study(k: &mut Checker, c: &Config) {
     if c.study.strategies.is_empty() {
         k.fail(
             "study.strategies",
@@ -95,7 +115,10 @@ pub(super) fn check(c: &Config) -> Result<(), Violation> {
     if c.study.name.trim().is_empty() {
         k.fail("study.name", "expected a non-empty name".into());
     }
+}
 
+/// `vehicle`: masses, nose radius and `vehicle.geometry`.
+fn check_vehicle_body(k: &mut Checker, c: &Config) {
     let v = &c.vehicle;
     k.positive("vehicle.meco_mass_kg", v.meco_mass_kg);
     k.positive("vehicle.dry_mass_kg", v.dry_mass_kg);
@@ -131,7 +154,11 @@ pub(super) fn check(c: &Config) -> Result<(), Violation> {
             format!("expected 1 to 16 fins, got {}", g.fin_count),
         );
     }
-    let e = &v.engine;
+}
+
+/// `vehicle.engine`: engine count, thrust, Isp, exit area, reference pressure and throttle range.
+fn check_engine(k: &mut Checker, c: &Config) {
+    let e = &c.vehicle.engine;
     if !(1..=27).contains(&e.recovery_engines) {
         k.fail(
             "vehicle.engine.recovery_engines",
@@ -162,10 +189,17 @@ pub(super) fn check(c: &Config) -> Result<(), Violation> {
             "expected a positive throttle".into(),
         );
     }
-    let a = &v.aero;
+}
+
+/// `vehicle.aero`: plume model coefficients.
+fn check_aero(k: &mut Checker, c: &Config) {
+    let a = &c.vehicle.aero;
     k.within("vehicle.aero.plume_k_min", a.plume_k_min, 0.0, 1.0, "");
     k.positive("vehicle.aero.plume_ct0", a.plume_ct0);
+}
 
+/// `environment`: gravitational parameter, Earth radius and rotation rate.
+fn check_environment(k: &mut Checker, c: &Config) {
     let env = &c.environment;
     k.positive("environment.mu_m3_s2", env.mu_m3_s2);
     k.positive("environment.earth_radius_m", env.earth_radius_m);
@@ -176,7 +210,10 @@ pub(super) fn check(c: &Config) -> Result<(), Violation> {
         1e-2,
         "rad/s",
     );
+}
 
+/// `constraints`: path limits, touchdown targets and tolerances.
+fn check_constraints(k: &mut Checker, c: &Config) {
     let ct = &c.constraints;
     k.positive(
         "constraints.max_dynamic_pressure_pa",
@@ -222,7 +259,10 @@ pub(super) fn check(c: &Config) -> Result<(), Violation> {
         0.5,
         "",
     );
+}
 
+/// `meco`: launch-site latitude, heading and the nominal MECO states of each strategy.
+fn check_meco(k: &mut Checker, c: &Config) {
     let m = &c.meco;
     k.within("meco.latitude_deg", m.latitude_deg, -89.0, 89.0, "deg");
     k.within("meco.heading_deg", m.heading_deg, -360.0, 360.0, "deg");
@@ -270,7 +310,10 @@ pub(super) fn check(c: &Config) -> Result<(), Violation> {
         1000.0,
         "km",
     );
+}
 
+/// `landing`: pad position and altitude.
+fn check_landing(k: &mut Checker, c: &Config) {
     let l = &c.landing;
     k.within(
         "landing.pad_latitude_deg",
@@ -293,7 +336,10 @@ pub(super) fn check(c: &Config) -> Result<(), Violation> {
         9000.0,
         "m",
     );
+}
 
+/// `domain`: MECO-state ranges of each strategy and the DRL velocity splits.
+fn check_domain(k: &mut Checker, c: &Config) {
     let d = &c.domain;
     k.range(
         "domain.rtls.velocity_m_s",
@@ -340,7 +386,10 @@ pub(super) fn check(c: &Config) -> Result<(), Violation> {
         }
         prev = s;
     }
+}
 
+/// `sampling`: sample counts of each strategy; a selected strategy needs at least two.
+fn check_sampling(k: &mut Checker, c: &Config) {
     for (name, p) in [("rtls", &c.sampling.rtls), ("drl", &c.sampling.drl)] {
         let need = c.study.strategies.contains(&if name == "rtls" {
             Strategy::Rtls
@@ -360,7 +409,10 @@ pub(super) fn check(c: &Config) -> Result<(), Violation> {
             );
         }
     }
+}
 
+/// `solver`: mesh, iteration, tolerance, multistart and budget settings.
+fn check_solver(k: &mut Checker, c: &Config) {
     let so = &c.solver;
     if !(2..=400).contains(&so.segments_per_phase) {
         k.fail(
@@ -415,7 +467,10 @@ pub(super) fn check(c: &Config) -> Result<(), Violation> {
     k.positive("solver.time_budget_s", so.time_budget_s);
     k.non_negative("solver.entry_burn_min_s", so.entry_burn_min_s);
     k.non_negative("solver.attitude_regularisation", so.attitude_regularisation);
+}
 
+/// `maps`: grid resolution and finite slice positions.
+fn check_maps(k: &mut Checker, c: &Config) {
     let mp = &c.maps;
     if !(5..=2001).contains(&mp.resolution) {
         k.fail(
@@ -431,9 +486,4 @@ pub(super) fn check(c: &Config) -> Result<(), Violation> {
     }
     k.finite("maps.compare_downrange_km", mp.compare_downrange_km);
     k.finite("maps.compare_altitude_km", mp.compare_altitude_km);
-
-    match k.first {
-        Some(v) => Err(v),
-        None => Ok(()),
-    }
 }

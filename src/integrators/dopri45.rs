@@ -506,16 +506,7 @@ impl Dopri45 {
     ) -> Result<Solution> {
         let set = &self.settings;
         let n = sys.dim();
-        check_initial(n, t0, x0, t1)?;
-        if let Tolerance::PerComponent(v) = &set.atol {
-            if v.len() != n {
-                return Err(IntegratorError::DimensionMismatch {
-                    what: "per-component atol",
-                    expected: n,
-                    got: v.len(),
-                });
-            }
-        }
+        self.check_arguments(n, t0, x0, t1)?;
 
         let mut traj = Trajectory::new(n);
         traj.push(t0, x0);
@@ -646,6 +637,22 @@ impl Dopri45 {
             h = h_new;
         };
         Ok(finish(traj, found_events, status, stats, dense))
+    }
+
+    /// The argument errors of [`Dopri45::integrate_with_events`] for a system of dimension `n`:
+    /// those of [`check_initial`], then a per-component `atol` without `n` components.
+    fn check_arguments(&self, n: usize, t0: f64, x0: &[f64], t1: f64) -> Result<()> {
+        check_initial(n, t0, x0, t1)?;
+        if let Tolerance::PerComponent(v) = &self.settings.atol {
+            if v.len() != n {
+                return Err(IntegratorError::DimensionMismatch {
+                    what: "per-component atol",
+                    expected: n,
+                    got: v.len(),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Hairer's starting step size (HNW I §II.4), positive; uses `w.y = x0`, `w.k[0] = f0`.

@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use mecomap_maps::{Category, CategoryGrid, Grid2, RegionMapFigure, Rgb};
+use mecomap_maps::{Category, CategoryGrid, Grid2, RegionMapFigure, RenderedFiles, Rgb};
 use serde::Serialize;
 
 use super::performance::{fpa_axis, velocity_axis, vf_bounds};
@@ -227,18 +227,86 @@ pub fn compare(
     let (g0, g1) = (rg.0.min(dg.0), rg.1.max(dg.1));
     let vs = Grid2::linspace(v0, v1, n);
     let gs = Grid2::linspace(g0, g1, n);
-    let (wv, wg) = (cell_widths(&vs), cell_widths(&gs));
     let total = (v1 - v0) * (g1 - g0);
 
     std::fs::create_dir_all(out_dir).map_err(|source| ReportError::Io {
         path: out_dir.to_path_buf(),
         source,
     })?;
+    let nodes = classify_grid(rtls, drl, (d_rtls, d_drl), &vs, &gs)?;
+    let csv_path = out_dir.join("compare_grid.csv");
+    write_file(&csv_path, &nodes.csv)?;
+
+    let regions = region_fractions(&nodes.area, total);
+    let mean_diff = (nodes.both_area > 0.0).then(|| nodes.diff_area / nodes.both_area);
+    let files = render_regions(out_dir, &vs, &gs, &nodes, mean_diff, (d_rtls, d_drl))?;
+
+    let summary = CompareSummary {
+        rtls_downrange_km: d_rtls,
+        drl_altitude_km: d_drl,
+        grid: GridInfo {
+            nx: n,
+            ny: n,
+            velocity_range_m_s: (v0, v1),
+            fpa_range_deg: (g0, g1),
+            velocity_step_m_s: (v1 - v0) / (n - 1) as f64,
+            fpa_step_deg: (g1 - g0) / (n - 1) as f64,
+        },
+        region_fractions: regions
+            .iter()
+            .map(|r| (r.region.key().to_string(), r.fraction))
+            .collect(),
+        both_feasible_fraction: nodes.both_area / total,
+        regions,
+        mean_propellant_difference_drl_minus_rtls_kg: mean_diff,
+        rtls_surrogate: SurrogateErrors::of(rtls),
+        drl_surrogate: SurrogateErrors::of(drl),
+        files: vec![
+            files.png,
+            files.svg,
+            csv_path,
+            out_dir.join("summary.json"),
+            out_dir.join("summary.md"),
+        ],
+    };
+    let json = serde_json::to_string_pretty(&summary)
+        .map_err(|e| ReportError::Invalid(format!("summary.json: {e}")))?;
+    write_file(&out_dir.join("summary.json"), &(json + "\n"))?;
+    write_file(&out_dir.join("summary.md"), &markdown(&summary))?;
+    Ok(summary)
+}
+
+/// The classified comparison grid.
+struct ClassifiedGrid {
+    /// `compare_grid.csv`, header included.
+    csv: String,
+    /// The region of each node, velocity fastest, FPA slowest.
+    cells: Vec<Region>,
+    /// Area (cell-width weighted) and node count of each region present.
+    area: BTreeMap<Region, (f64, usize)>,
+    /// ∫ (m_prop,DRL − m_prop,RTLS) dA over the nodes where both are feasible.
+    diff_area: f64,
+    /// Area where both are feasible.
+    both_area: f64,
+}
+
+/// Predicts both surrogates at every (velocity `vs`, FPA `gs`) node, RTLS at downrange
+/// `slices.0` km and DRL at altitude `slices.1` km; classifies each node, accumulates the
+/// region areas and writes the CSV rows.
+fn classify_grid(
+    rtls: &Surrogate,
+    drl: &Surrogate,
+    slices: (f64, f64),
+    vs: &[f64],
+    gs: &[f64],
+) -> Result<ClassifiedGrid> {
+    let (d_rtls, d_drl) = slices;
+    let (wv, wg) = (cell_widths(vs), cell_widths(gs));
     let mut csv = String::from(
         "velocity_m_s,fpa_deg,rtls_propellant_kg,rtls_feasible,rtls_in_domain,\
          drl_propellant_kg,drl_feasible,drl_in_domain,region\n",
     );
-    let mut cells = Vec::with_capacity(n * n);
+    let mut cells = Vec::with_capacity(vs.len() * gs.len());
     let mut area: BTreeMap<Region, (f64, usize)> = BTreeMap::new();
     let (mut diff_area, mut both_area) = (0.0, 0.0);
     for (j, &g) in gs.iter().enumerate() {
@@ -281,10 +349,18 @@ pub fn compare(
             );
         }
     }
-    let csv_path = out_dir.join("compare_grid.csv");
-    write_file(&csv_path, &csv)?;
+    Ok(ClassifiedGrid {
+        csv,
+        cells,
+        area,
+        diff_area,
+        both_area,
+    })
+}
 
-    let regions: Vec<RegionFraction> = Region::ALL
+/// Every region in legend order with its share of the `total` area and its node count.
+fn region_fractions(area: &BTreeMap<Region, (f64, usize)>, total: f64) -> Vec<RegionFraction> {
+    Region::ALL
         .iter()
         .map(|&k| {
             let (a, nodes) = area.get(&k).copied().unwrap_or((0.0, 0));
@@ -295,25 +371,37 @@ pub fn compare(
                 nodes,
             }
         })
-        .collect();
+        .collect()
+}
 
-    // The figure: the regions present, in legend order.
+/// Renders `feasibility_regions.png/.svg` into `out_dir`: the regions present, in legend
+/// order, annotated with the slices (`slices`: RTLS downrange, DRL altitude, km) and the mean
+/// propellant difference.
+fn render_regions(
+    out_dir: &Path,
+    vs: &[f64],
+    gs: &[f64],
+    nodes: &ClassifiedGrid,
+    mean_diff: Option<f64>,
+    slices: (f64, f64),
+) -> Result<RenderedFiles> {
+    let (d_rtls, d_drl) = slices;
     let stem = out_dir.join("feasibility_regions");
     let present: Vec<Region> = Region::ALL
         .iter()
         .copied()
-        .filter(|k| area.contains_key(k))
+        .filter(|k| nodes.area.contains_key(k))
         .collect();
     let categories: Vec<Category> = present
         .iter()
         .map(|k| Category::new(k.label(), k.colour()))
         .collect();
-    let cells: Vec<Option<usize>> = cells
-        .into_iter()
-        .map(|c| present.iter().position(|&k| k == c))
+    let cells: Vec<Option<usize>> = nodes
+        .cells
+        .iter()
+        .map(|&c| present.iter().position(|&k| k == c))
         .collect();
-    let grid = CategoryGrid::new(vs.clone(), gs.clone(), cells).map_err(maps_err(&stem))?;
-    let mean_diff = (both_area > 0.0).then(|| diff_area / both_area);
+    let grid = CategoryGrid::new(vs.to_vec(), gs.to_vec(), cells).map_err(maps_err(&stem))?;
     let diff_text = match mean_diff {
         Some(d) => format!("mean DRL − RTLS propellant where both feasible: {d:+.0} kg"),
         None => "nowhere are both feasible".to_string(),
@@ -329,41 +417,7 @@ pub fn compare(
     .with_annotation(format!(
         "RTLS at downrange {d_rtls} km, DRL at MECO altitude {d_drl} km; {diff_text}"
     ));
-    let files = render_fig(&fig, &stem)?;
-
-    let summary = CompareSummary {
-        rtls_downrange_km: d_rtls,
-        drl_altitude_km: d_drl,
-        grid: GridInfo {
-            nx: n,
-            ny: n,
-            velocity_range_m_s: (v0, v1),
-            fpa_range_deg: (g0, g1),
-            velocity_step_m_s: (v1 - v0) / (n - 1) as f64,
-            fpa_step_deg: (g1 - g0) / (n - 1) as f64,
-        },
-        region_fractions: regions
-            .iter()
-            .map(|r| (r.region.key().to_string(), r.fraction))
-            .collect(),
-        both_feasible_fraction: both_area / total,
-        regions,
-        mean_propellant_difference_drl_minus_rtls_kg: mean_diff,
-        rtls_surrogate: SurrogateErrors::of(rtls),
-        drl_surrogate: SurrogateErrors::of(drl),
-        files: vec![
-            files.png,
-            files.svg,
-            csv_path,
-            out_dir.join("summary.json"),
-            out_dir.join("summary.md"),
-        ],
-    };
-    let json = serde_json::to_string_pretty(&summary)
-        .map_err(|e| ReportError::Invalid(format!("summary.json: {e}")))?;
-    write_file(&out_dir.join("summary.json"), &(json + "\n"))?;
-    write_file(&out_dir.join("summary.md"), &markdown(&summary))?;
-    Ok(summary)
+    render_fig(&fig, &stem)
 }
 
 fn markdown(s: &CompareSummary) -> String {

@@ -362,41 +362,63 @@ pub fn claims(
     compare: Option<&CompareSummary>,
 ) -> Vec<Claim> {
     let mut out = Vec::new();
-    let missing = |what: &str| {
-        (
-            format!("not measured: no {what} in this run"),
-            Verdict::Undetermined,
-        )
-    };
-    let mut push = |section, paper, (mecomap, verdict): (String, Verdict)| {
-        out.push(Claim {
-            section,
-            paper,
-            mecomap,
-            verdict,
-        })
-    };
-    // §5.1 RTLS
+    rtls_claims(rtls, &mut out);
+    drl_claims(drl, &mut out);
+    compare_claims(compare, &mut out);
+    entry_burn_claim(rtls, &mut out);
+    out
+}
+
+/// The measurement of a claim that this run could not make: `what` is missing.
+fn missing(what: &str) -> (String, Verdict) {
+    (
+        format!("not measured: no {what} in this run"),
+        Verdict::Undetermined,
+    )
+}
+
+/// Appends the claim of `section` stating `paper`, with its measurement and verdict.
+fn push(
+    out: &mut Vec<Claim>,
+    section: &'static str,
+    paper: &'static str,
+    (mecomap, verdict): (String, Verdict),
+) {
+    out.push(Claim {
+        section,
+        paper,
+        mecomap,
+        verdict,
+    })
+}
+
+/// The claims of seed 001 §5.1 about RTLS: the three trends, the void regions and the
+/// feasible area shrinking with the downrange distance.
+fn rtls_claims(rtls: Option<&StrategyFindings>, out: &mut Vec<Claim>) {
     let rt = |axis: usize, inc: bool| match rtls.and_then(|f| trend(f, axis)) {
         Some(t) => trend_claim(t, inc),
         None => missing("RTLS study"),
     };
     push(
+        out,
         "§5.1",
         "RTLS: the propellant increases with the downrange distance (longer boost-back).",
         rt(2, true),
     );
     push(
+        out,
         "§5.1",
         "RTLS: the propellant decreases as the FPA increases (less horizontal velocity to reverse).",
         rt(1, false),
     );
     push(
+        out,
         "§5.1",
         "RTLS: the propellant increases with the MECO velocity.",
         rt(0, true),
     );
     push(
+        out,
         "§5.1",
         "RTLS is not feasible over the whole domain: there are void regions.",
         match rtls {
@@ -421,6 +443,7 @@ pub fn claims(
         },
     );
     push(
+        out,
         "§5.1",
         "RTLS: the feasible region diminishes as the downrange distance increases.",
         match rtls {
@@ -447,17 +470,23 @@ pub fn claims(
             None => missing("RTLS study"),
         },
     );
-    // §5.2 DRL
+}
+
+/// The claims of seed 001 §5.2 about DRL: the FPA trend and its growth with velocity, the
+/// velocity trend, the altitude's insignificance and feasibility over the whole domain.
+fn drl_claims(drl: Option<&StrategyFindings>, out: &mut Vec<Claim>) {
     let dt = |axis: usize, inc: bool| match drl.and_then(|f| trend(f, axis)) {
         Some(t) => trend_claim(t, inc),
         None => missing("DRL study"),
     };
     push(
+        out,
         "§5.2",
         "DRL: the propellant rises as the FPA increases (steeper entry, longer braking burns).",
         dt(1, true),
     );
     push(
+        out,
         "§5.2",
         "DRL: … particularly at higher velocities.",
         match drl {
@@ -480,11 +509,13 @@ pub fn claims(
         },
     );
     push(
+        out,
         "§5.2",
         "DRL: the propellant increases with the MECO velocity.",
         dt(0, true),
     );
     push(
+        out,
         "§5.2",
         "DRL: the MECO altitude has no significant impact on the propellant.",
         match drl.and_then(|f| trend(f, 2).map(|t| (f, t))) {
@@ -514,6 +545,7 @@ pub fn claims(
         },
     );
     push(
+        out,
         "§5.2",
         "DRL is feasible over the complete domain.",
         match drl {
@@ -537,9 +569,14 @@ pub fn claims(
             None => missing("DRL study"),
         },
     );
-    // §5.3 comparison
+}
+
+/// The claims of seed 001 §5.3 comparing the strategies: DRL cheaper where both are
+/// feasible, and DRL feasible over more of the (V, γ) plane.
+fn compare_claims(compare: Option<&CompareSummary>, out: &mut Vec<Claim>) {
     let frac = |c: &CompareSummary, k: &str| c.region_fractions.get(k).copied().unwrap_or(0.0);
     push(
+        out,
         "§5.3",
         "Where both are feasible, DRL needs less propellant than RTLS.",
         match compare {
@@ -572,6 +609,7 @@ pub fn claims(
         },
     );
     push(
+        out,
         "§5.3",
         "DRL is more flexible: feasible over more of the (V, γ) plane than RTLS.",
         match compare {
@@ -600,7 +638,13 @@ pub fn claims(
             None => missing("comparison"),
         },
     );
+}
+
+/// The claim of seed 001 §5.1 and §5.3 that the RTLS optimum skips the entry burn only in
+/// certain instances, measured on the feasible RTLS samples.
+fn entry_burn_claim(rtls: Option<&StrategyFindings>, out: &mut Vec<Claim>) {
     push(
+        out,
         "§5.1, §5.3",
         "In certain instances the RTLS optimum bypasses the entry burn (only the boost-back and \
          landing burns); the typical profile, as Falcon 9's, has one.",
@@ -629,7 +673,6 @@ pub fn claims(
             None => missing("RTLS study"),
         },
     );
-    out
 }
 
 /// The run folder's `summary.md`: the findings beside seed 001's, then the measured figures.
