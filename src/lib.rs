@@ -12,6 +12,10 @@
 
 #![warn(missing_docs)]
 
+// The test fixtures of tests/fixtures/, included by the unit tests, name the crate `mecomap`.
+#[cfg(test)]
+extern crate self as mecomap;
+
 pub mod aero;
 pub mod atmosphere;
 pub mod autodiff;

@@ -160,11 +160,9 @@ impl Table {
 
     /// Write CSV atomically.
     pub fn write_csv(&self, path: &Path) -> Result<()> {
-        write_atomic(path, self.to_csv().as_bytes()).map_err(|source| {
-            TableError::Io {
-                path: path.into(),
-                source,
-            }
+        write_atomic(path, self.to_csv().as_bytes()).map_err(|source| TableError::Io {
+            path: path.into(),
+            source,
         })
     }
 

@@ -282,3 +282,39 @@ fn shipped_configs_load() {
     assert_eq!(paper.sampling.drl.test_points, 17);
     assert_eq!(paper.study.strategies.len(), 2);
 }
+
+/// Issue #20: `run` into a folder made by another version refuses before solving anything,
+/// with one line (after the progress lines) naming both versions and `--resume-anyway`.
+#[test]
+fn run_into_a_folder_of_another_version_is_refused() {
+    let cfg = temp_config(
+        "version.toml",
+        "[study]\nname = \"v\"\nstrategies = [\"drl\"]\n[sampling.drl]\nlhs_samples = 2\nvertices = false\ntest_points = 1\n",
+    );
+    let out = cfg.parent().unwrap().join("version-out");
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(out.join("drl")).unwrap();
+    std::fs::write(
+        out.join("drl/study.json"),
+        r#"{"format": 1, "fingerprint": "0", "shard": null, "samples": 3, "created_by": "mecomap 0.0.9"}"#,
+    )
+    .unwrap();
+    let (code, _, err) = mecomap(&[
+        "run",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    let last = err.trim().lines().last().unwrap_or("");
+    for part in [
+        "mecomap 0.0.9",
+        env!("CARGO_PKG_VERSION"),
+        "--resume-anyway",
+    ] {
+        assert!(last.contains(part), "{part} in: {last}");
+    }
+    assert!(!out.join("drl/journal.jsonl").exists(), "nothing solved");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -423,6 +423,75 @@ fn folder_of_another_study_or_shard_is_refused() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Issue #20: a folder made by another version of the program is refused with one line naming
+/// both versions; with `resume_other_version` (`run --resume-anyway`) its journal is kept aside
+/// under the old version's name and every sample is solved again, so the two versions'
+/// results never mix.
+#[test]
+fn folder_of_another_version_is_refused_or_resolved_anew() {
+    let dir = tmp("version");
+    let list = samples(6);
+    let solver = Fake::default();
+    run_batch(&dir, "config-A", &list, &solver, &opts(1)).unwrap();
+    assert_eq!(solver.calls.load(Ordering::SeqCst), 6);
+    // the folder as an older version left it
+    let meta_path = dir.join("study.json");
+    let ours: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&meta_path).unwrap()).unwrap();
+    let ours_by = ours["created_by"].as_str().unwrap().to_string();
+    let mut old = ours.clone();
+    old["created_by"] = "mecomap 0.0.9".into();
+    std::fs::write(&meta_path, serde_json::to_string_pretty(&old).unwrap()).unwrap();
+    let journal_before = std::fs::read_to_string(dir.join("journal.jsonl")).unwrap();
+
+    let err = run_batch(&dir, "config-A", &list, &solver, &opts(1)).unwrap_err();
+    assert!(matches!(err, BatchError::VersionMismatch { .. }), "{err}");
+    let msg = err.to_string();
+    assert!(!msg.contains('\n'), "one line: {msg}");
+    for part in [
+        "mecomap 0.0.9",
+        ours_by.as_str(),
+        "--resume-anyway",
+        "--out",
+    ] {
+        assert!(msg.contains(part), "{part} in: {msg}");
+    }
+    assert_eq!(solver.calls.load(Ordering::SeqCst), 6, "nothing solved");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("journal.jsonl")).unwrap(),
+        journal_before,
+        "the refused run left the journal as it was"
+    );
+
+    // another configuration is still refused, with or without the flag
+    let mut o = opts(1);
+    o.resume_other_version = true;
+    let err = run_batch(&dir, "config-B", &list, &solver, &o).unwrap_err();
+    assert!(
+        matches!(err, BatchError::FingerprintMismatch { .. }),
+        "{err}"
+    );
+
+    let summary = run_batch(&dir, "config-A", &list, &solver, &o).unwrap();
+    assert_eq!(summary.already_done, 0);
+    assert_eq!(summary.attempts, 6, "every sample solved again");
+    assert_eq!(solver.calls.load(Ordering::SeqCst), 12);
+    let kept = dir.join("journal.mecomap-0.0.9.jsonl");
+    assert_eq!(std::fs::read_to_string(&kept).unwrap(), journal_before);
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&meta_path).unwrap()).unwrap();
+    assert_eq!(meta["created_by"].as_str().unwrap(), ours_by);
+    assert_eq!(
+        journal(&dir).len(),
+        6,
+        "the journal holds this version's solves only"
+    );
+    // and the folder now resumes normally: nothing left to do
+    let again = run_batch(&dir, "config-A", &list, &solver, &opts(1)).unwrap();
+    assert_eq!(again.attempts, 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn merged_shards_equal_the_unsharded_run() {
     let list = samples(23);

@@ -110,3 +110,42 @@ fn too_few_points_is_an_error() {
     let e = fit_study(&cfg, &d, &recs, &RbfParams::default()).unwrap_err();
     assert!(e.to_string().contains("design points have a value"), "{e}");
 }
+
+/// Issue #20: the study fingerprint covers the model files a configuration names (an edited
+/// aerodynamic table changes the study), and for the built-in models it is the fingerprint the
+/// committed `results/paper` folders were made with, so `mecomap run configs/paper.toml`
+/// resumes them instead of refusing.
+#[test]
+fn fingerprint_covers_model_files_and_matches_the_paper_folders() {
+    use mecomap::study::run::study_fingerprint_of;
+    use mecomap::study::StudyDesign;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let cfg = mecomap::config::Config::from_file(&root.join("configs/paper.toml")).unwrap();
+    for strategy in [Strategy::Rtls, Strategy::Drl] {
+        let design = StudyDesign::from_config(&cfg, strategy).unwrap();
+        let fp = study_fingerprint_of(&cfg, strategy, &design.samples).unwrap();
+        let meta = root
+            .join("results/paper")
+            .join(strategy.name())
+            .join("study.json");
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&meta).unwrap()).unwrap();
+        assert_eq!(v["fingerprint"].as_str().unwrap(), fp, "{}", meta.display());
+    }
+    // a trimmed table named by the configuration: its bytes are part of the fingerprint
+    let dir = std::env::temp_dir().join(format!("mecomap-fp-table-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let table = dir.join("trimmed.csv");
+    std::fs::write(&table, "mach,alpha_deg,cl,cd\n0.5,0,0,0.5\n").unwrap();
+    let mut c = cfg.clone();
+    c.vehicle.aero.trimmed_table = table.to_string_lossy().into_owned();
+    let design = StudyDesign::from_config(&c, Strategy::Drl).unwrap();
+    let a = study_fingerprint_of(&c, Strategy::Drl, &design.samples).unwrap();
+    std::fs::write(&table, "mach,alpha_deg,cl,cd\n0.5,0,0,0.6\n").unwrap();
+    let b = study_fingerprint_of(&c, Strategy::Drl, &design.samples).unwrap();
+    assert_ne!(a, b, "an edited table changes the fingerprint");
+    std::fs::remove_file(&table).unwrap();
+    let err = study_fingerprint_of(&c, Strategy::Drl, &design.samples).unwrap_err();
+    assert!(format!("{err:#}").contains("trimmed_table"), "{err:#}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

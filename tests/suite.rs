@@ -1,6 +1,12 @@
 //! The integration tests of mecomap as one binary (`cargo test --test suite`); each module is
 //! one file of `tests/`. Run one group with a filter, e.g. `cargo test --test suite val_aero`.
 
+/// Reference problems shared with the unit tests and the solver benchmark (benches/solver.rs).
+mod fixtures {
+    pub mod hs;
+    pub mod ocp_examples;
+}
+
 mod architecture;
 mod bad_input;
 mod batch;
@@ -10,6 +16,7 @@ mod cli_fit_query;
 mod cli_fqa;
 mod cli_solve;
 mod dynamics_jacobian;
+mod fuzz;
 mod readme_examples;
 mod recovery_checks;
 mod recovery_drl;

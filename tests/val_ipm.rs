@@ -8,8 +8,8 @@
 //! - the vertical landing with a leading burn of free duration that the optimum removes;
 //! - the brachistochrone (analytic cycloid): time within 1e-6 s.
 
+use crate::fixtures::ocp_examples::{brachistochrone, VerticalLanding};
 use mecomap::nlp::{NlpMethod, SqpSettings, Status};
-use mecomap::ocp::examples::{brachistochrone, VerticalLanding};
 use mecomap::ocp::{self};
 
 /// The interior-point method with its scaled KKT tolerance at 1e-8. At the default 1e-6 the

@@ -2,7 +2,8 @@
 //! Schittkowski 1981, "Test Examples for Nonlinear Programming Codes") and on problems
 //! exercising the elastic mode, infeasibility detection and evaluation failures.
 
-use mecomap::nlp::{hs, SqpSettings, SqpSolver, Status};
+use crate::fixtures::hs;
+use mecomap::nlp::{SqpSettings, SqpSolver, Status};
 
 /// Every reference problem reaches its published optimum: |f − f*| ≤ 1e-6·max(1, |f*|) and
 /// ‖x − x*‖∞ ≤ 1e-4 (published x* given to 7 digits), with status optimal.

@@ -9,10 +9,10 @@
 
 use std::sync::Arc;
 
-use mecomap::nlp::{check::check_derivatives, EvalError, Nlp, SqpSettings, Status};
-use mecomap::ocp::examples::{
+use crate::fixtures::ocp_examples::{
     brachistochrone, landing_3d_four_phase, VerticalDynamics, VerticalLanding, G0_M_S2,
 };
+use mecomap::nlp::{check::check_derivatives, EvalError, Nlp, SqpSettings, Status};
 use mecomap::ocp::{
     self, EventConstraint, EventFunction, EventVar, LinearEvent, Ocp, OcpGuess, Parameter, Phase,
     PhaseDynamics, PhaseGuess, Scaling, Transcription,

@@ -171,7 +171,6 @@ pub fn generate_database(
     })
 }
 
-
 /// The trimmed aerodynamic model of a configuration: the trimmed table named by
 /// `[vehicle.aero] trimmed_table` (CSV with `mach, alpha_deg, cl, cd`), or, when that is empty,
 /// the built-in model ([`TrimmedAero::built_in`]: the default database computed in memory), or,
@@ -191,4 +190,3 @@ pub fn trimmed_model_for(cfg: &crate::config::Config) -> Result<TrimmedAero> {
         TrimmedAero::from_table(&fqa.trimmed_table()?)
     }
 }
-

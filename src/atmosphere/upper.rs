@@ -51,9 +51,7 @@
 use std::sync::OnceLock;
 
 use super::lower::hermite;
-use super::{
-    AtmosphereSample, AVOGADRO_PER_KMOL, BOLTZMANN_J_K, G0_M_S2, R_STAR_J_KMOL_K, T7_K,
-};
+use super::{AtmosphereSample, AVOGADRO_PER_KMOL, BOLTZMANN_J_K, G0_M_S2, R_STAR_J_KMOL_K, T7_K};
 
 /// Kinetic temperature at 110 km, K (T9).
 const T9_K: f64 = 240.0;

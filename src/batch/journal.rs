@@ -70,6 +70,24 @@ impl StudyMeta {
             })
     }
 
+    /// The name under which `run --resume-anyway` keeps the journal of a folder made by another
+    /// version: `journal.<created_by>.jsonl` with every character other than an ASCII letter,
+    /// digit, `.` or `-` replaced by `-` (`journal.mecomap-0.1.0.jsonl`).
+    pub fn set_aside_name(&self) -> String {
+        let tag: String = self
+            .created_by
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
+                    c
+                } else {
+                    '-'
+                }
+            })
+            .collect();
+        format!("journal.{tag}.jsonl")
+    }
+
     /// Write `dir/study.json` atomically.
     pub fn write(&self, dir: &Path) -> Result<()> {
         let path = dir.join(META_FILE);
@@ -195,11 +213,25 @@ fn sync_dir(dir: &Path) {
 
 impl Journal {
     /// Open (creating when needed) the study folder `dir` for a run with `meta`: check or write
-    /// `study.json`, lock and load the journal, cut a torn tail.
-    pub fn open<R: BatchRecord>(dir: &Path, meta: &StudyMeta) -> Result<(Self, Loaded<R>)> {
+    /// `study.json`, lock and load the journal, cut a torn tail. A folder made by another
+    /// version is refused, or, with `resume_other_version`, its journal is renamed to
+    /// [`StudyMeta::set_aside_name`] (never overwritten: a numbered name when that exists) and
+    /// the folder starts anew with `meta`.
+    pub fn open<R: BatchRecord>(
+        dir: &Path,
+        meta: &StudyMeta,
+        resume_other_version: bool,
+    ) -> Result<(Self, Loaded<R>)> {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let path = dir.join(JOURNAL_FILE);
         match StudyMeta::read(dir)? {
+            Some(found) if found.created_by != meta.created_by && resume_other_version => {
+                let mut set_meta = found.clone();
+                set_meta.created_by = meta.created_by.clone();
+                check_meta(dir, meta, &set_meta)?;
+                set_aside(dir, &path, &found)?;
+                meta.write(dir)?;
+            }
             Some(found) => check_meta(dir, meta, &found)?,
             None => {
                 if path.exists() {
@@ -274,8 +306,34 @@ fn shard_text(s: &Option<Shard>) -> String {
     }
 }
 
-/// Refuse a folder made for another study or shard.
+/// Renames the journal of a folder made by `found`'s version to its set-aside name (with a
+/// number when that name is taken), so that nothing computed is lost.
+fn set_aside(dir: &Path, journal: &Path, found: &StudyMeta) -> Result<()> {
+    if !journal.exists() {
+        return Ok(());
+    }
+    let name = found.set_aside_name();
+    let mut target = dir.join(&name);
+    let mut k = 1;
+    while target.exists() {
+        k += 1;
+        target = dir.join(name.replace(".jsonl", &format!(".{k}.jsonl")));
+    }
+    std::fs::rename(journal, &target).map_err(io_err(&target))?;
+    sync_dir(dir);
+    Ok(())
+}
+
+/// Refuse a folder made by another version of the program, or for another study or shard.
 pub(crate) fn check_meta(dir: &Path, ours: &StudyMeta, found: &StudyMeta) -> Result<()> {
+    if found.created_by != ours.created_by {
+        return Err(BatchError::VersionMismatch {
+            dir: dir.to_path_buf(),
+            found: found.created_by.clone(),
+            ours: ours.created_by.clone(),
+            kept: found.set_aside_name(),
+        });
+    }
     if found.fingerprint != ours.fingerprint || found.samples != ours.samples {
         return Err(BatchError::FingerprintMismatch {
             dir: dir.to_path_buf(),
@@ -380,9 +438,11 @@ pub fn fingerprint(parts: &[&[u8]]) -> String {
     format!("{:016x}{:016x}", h[0], h[1])
 }
 
-/// The fingerprint of a study: its canonical configuration text and its sample list (every
-/// field, floats in their exact round-trip form).
-pub fn study_fingerprint(config_toml: &str, samples: &[Sample]) -> String {
+/// The fingerprint of a study: its canonical configuration text, its sample list (every
+/// field, floats in their exact round-trip form) and the contents of the model files the
+/// configuration names (`model_files`, e.g. an aerodynamic table; none for the built-in
+/// models, which the program version covers).
+pub fn study_fingerprint(config_toml: &str, samples: &[Sample], model_files: &[&[u8]]) -> String {
     let mut list = String::new();
     for s in samples {
         list.push_str(&format!(
@@ -390,7 +450,9 @@ pub fn study_fingerprint(config_toml: &str, samples: &[Sample]) -> String {
             s.id, s.kind, s.parts, s.velocity_m_s, s.fpa_deg, s.third
         ));
     }
-    fingerprint(&[config_toml.as_bytes(), list.as_bytes()])
+    let mut parts = vec![config_toml.as_bytes(), list.as_bytes()];
+    parts.extend_from_slice(model_files);
+    fingerprint(&parts)
 }
 
 #[cfg(test)]

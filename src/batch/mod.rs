@@ -4,8 +4,10 @@
 //! The machinery is generic over the solve: a [`SampleSolver`] turns one study [`Sample`] into a
 //! [`BatchRecord`]; this module knows nothing of rockets. One study folder holds
 //!
-//! - `study.json` — the [`fingerprint`] of the configuration and sample list and the
-//!   shard, written when the folder is created; a run with another fingerprint is refused;
+//! - `study.json` — the [`fingerprint`] of the configuration, sample list and model files,
+//!   the shard and the program version (`created_by`), written when the folder is created; a
+//!   run with another fingerprint, shard or version is refused (another version:
+//!   [`BatchOptions::resume_other_version`] sets the journal aside and solves anew);
 //! - `journal.jsonl` — one JSON object per finished attempt, appended durably (one `write_all`
 //!   of the whole line, `flush`, `sync_data`, under a mutex) *before* the attempt counts as
 //!   done; it is the only source of truth;
@@ -85,8 +87,8 @@ use std::sync::Arc;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-pub use design::Sample;
 pub use bench::{bench_scaling, format_scaling, ScalingPoint};
+pub use design::Sample;
 pub use journal::{fingerprint, study_fingerprint, JournalEntry, StudyMeta};
 
 /// The final record of every id in the study folder `dir` (the first success, else the latest
@@ -236,6 +238,11 @@ pub struct BatchOptions {
     /// each sample from its parent's solution ([`SampleSolver::solve_from_parent`]). `None`:
     /// every first solve cold, all at once.
     pub warm_tree_centre: Option<[f64; 3]>,
+    /// Resume a folder made by another version of the program (`run --resume-anyway`): its
+    /// journal is set aside ([`StudyMeta::set_aside_name`]) and every sample is solved again
+    /// with this version, so the results of two versions never mix. `false`: such a folder is
+    /// refused ([`BatchError::VersionMismatch`]).
+    pub resume_other_version: bool,
 }
 
 impl Default for BatchOptions {
@@ -250,6 +257,7 @@ impl Default for BatchOptions {
             progress: true,
             stop: None,
             warm_tree_centre: None,
+            resume_other_version: false,
         }
     }
 }
@@ -274,6 +282,22 @@ pub enum BatchError {
         line: usize,
         /// Cause.
         source: serde_json::Error,
+    },
+    /// The folder was made by another version of the program.
+    #[error(
+        "{dir} was made by {found}, this is {ours}: results of two versions would mix in one \
+         surrogate; run with --resume-anyway to re-solve its samples with {ours} (the old \
+         journal is kept as {kept}), or use a new --out folder"
+    )]
+    VersionMismatch {
+        /// The study folder.
+        dir: PathBuf,
+        /// The folder's program and version (`study.json`, `created_by`).
+        found: String,
+        /// This program and version.
+        ours: String,
+        /// Where `--resume-anyway` keeps the folder's journal.
+        kept: String,
     },
     /// The folder was made with another configuration or sample list.
     #[error(

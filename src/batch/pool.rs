@@ -638,7 +638,7 @@ pub fn run_batch<S: SampleSolver>(
     let t0 = Instant::now();
     validate(samples, opts)?;
     let meta = StudyMeta::new(fingerprint, opts.shard, samples.len());
-    let (journal, loaded) = Journal::open::<S::Record>(dir, &meta)?;
+    let (journal, loaded) = Journal::open::<S::Record>(dir, &meta, opts.resume_other_version)?;
     let mut entries = loaded.entries;
     let mut summary = BatchSummary {
         torn_lines: loaded.torn_lines,

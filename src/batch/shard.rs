@@ -115,6 +115,15 @@ pub fn merge<R: BatchRecord>(dirs: &[PathBuf], out: &Path) -> Result<MergeSummar
     }
     let first = &metas[0];
     for (d, m) in dirs.iter().zip(&metas).skip(1) {
+        if m.created_by != first.created_by {
+            return Err(BatchError::Merge(format!(
+                "{} was made by {} and {} by {}: results of two versions do not merge",
+                dirs[0].display(),
+                first.created_by,
+                d.display(),
+                m.created_by
+            )));
+        }
         if m.fingerprint != first.fingerprint || m.samples != first.samples {
             return Err(BatchError::Merge(format!(
                 "{} (fingerprint {}, {} samples) and {} (fingerprint {}, {} samples) are not \
@@ -128,7 +137,9 @@ pub fn merge<R: BatchRecord>(dirs: &[PathBuf], out: &Path) -> Result<MergeSummar
             )));
         }
     }
-    let meta = StudyMeta::new(&first.fingerprint, None, first.samples);
+    // the merged folder holds the shards' results: it is made by their version
+    let mut meta = StudyMeta::new(&first.fingerprint, None, first.samples);
+    meta.created_by = first.created_by.clone();
     let mut sources: Vec<PathBuf> = dirs.to_vec();
     if let Some(found) = StudyMeta::read(out)? {
         let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {

@@ -71,6 +71,10 @@ pub enum Command {
         /// No progress bar (it is drawn only when stderr is a terminal anyway).
         #[arg(long)]
         quiet: bool,
+        /// Resume an output folder made by another version of mecomap: its journal is kept
+        /// aside (journal.<version>.jsonl) and every sample is solved again with this version.
+        #[arg(long)]
+        resume_anyway: bool,
     },
     /// Solve one recovery problem from a MECO condition.
     Solve {
@@ -195,10 +199,11 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Benchmarks (solver, surrogate, batch).
+    /// Benchmarks (surrogate, batch, recovery problems). The solver benchmark on the reference
+    /// problems is `cargo bench --bench solver`.
     Bench {
-        /// What to benchmark: all (solver, surrogate, batch), solver, surrogate, batch, or the
-        /// recovery problems (minutes): recovery, drl, rtls.
+        /// What to benchmark: all (surrogate, batch), surrogate, batch, or the recovery
+        /// problems (minutes): recovery, drl, rtls.
         what: Option<String>,
         /// Recovery benchmarks: configuration (TOML) whose models and `[solver]` settings are
         /// used (default: the built-in defaults).

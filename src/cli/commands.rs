@@ -33,7 +33,14 @@ pub fn dispatch(cmd: super::Cli) -> Result<()> {
             jobs,
             shard,
             quiet,
-        } => super::study_cmds::run_cmd(config.as_deref(), out.as_deref(), jobs, shard, quiet),
+            resume_anyway,
+        } => super::study_cmds::run_cmd(
+            config.as_deref(),
+            out.as_deref(),
+            jobs,
+            shard,
+            (quiet, resume_anyway),
+        ),
         Command::Solve {
             meco,
             json,
@@ -380,15 +387,12 @@ fn bench_cmd(
     if jobs == 0 {
         bail!("--jobs: expected at least 1 worker, got 0");
     }
-    let known = [
-        "all",
-        "solver",
-        "surrogate",
-        "batch",
-        "recovery",
-        "drl",
-        "rtls",
-    ];
+    if what == "solver" {
+        bail!(
+            "bench: the solver benchmark on the reference problems is `cargo bench --bench solver`"
+        );
+    }
+    let known = ["all", "surrogate", "batch", "recovery", "drl", "rtls"];
     if !known.contains(&what) {
         bail!("bench: expected one of {known:?}, got `{what}`");
     }
@@ -411,11 +415,6 @@ fn bench_cmd(
         let pts = crate::batch::bench_scaling(200, 3_000_000, &[1, 2])?;
         println!("batch scaling (CPU-bound stand-in solves):");
         print!("{}", crate::batch::format_scaling(&pts));
-    }
-    if what == "all" || what == "solver" {
-        let records = crate::ocp::bench::bench_solver(3);
-        println!("solver (reference problems, median of 3):");
-        print!("{}", crate::ocp::bench::format_table(&records));
     }
     // the recovery problems (minutes): not part of `all`
     use crate::config::Strategy;
@@ -456,7 +455,11 @@ fn merge_cmd(dirs: &[std::path::PathBuf], out: &Path) -> Result<()> {
         );
     };
     // the design and the effective configuration, which `fit` and `map` read from the folder
-    for f in ["samples.csv", "samples.parquet", crate::study::run::CONFIG_FILE] {
+    for f in [
+        "samples.csv",
+        "samples.parquet",
+        crate::study::run::CONFIG_FILE,
+    ] {
         let src = first.join(f);
         if src.exists() {
             std::fs::copy(&src, out.join(f))

@@ -12,13 +12,14 @@ use crate::study::run::{refit_study, run_strategy, StrategyOutcome};
 /// The configuration `mecomap run` uses without an argument.
 pub const DEFAULT_RUN_CONFIG: &str = "configs/paper.toml";
 
-/// `mecomap run [CONFIG] [--out DIR] [--jobs N] [--shard K/N] [--quiet]`.
+/// `mecomap run [CONFIG] [--out DIR] [--jobs N] [--shard K/N] [--quiet] [--resume-anyway]`;
+/// `flags` = (`--quiet`, `--resume-anyway`).
 pub fn run_cmd(
     config: Option<&Path>,
     out: Option<&Path>,
     jobs: Option<usize>,
     shard: Option<crate::batch::Shard>,
-    quiet: bool,
+    (quiet, resume_anyway): (bool, bool),
 ) -> Result<()> {
     let cpath = config
         .map(Path::to_path_buf)
@@ -55,6 +56,7 @@ pub fn run_cmd(
         retries: cfg.solver.multistarts as usize,
         progress: !quiet,
         shard,
+        resume_other_version: resume_anyway,
         ..BatchOptions::default()
     };
     let t0 = std::time::Instant::now();

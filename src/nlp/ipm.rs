@@ -583,6 +583,8 @@ struct LsRef {
     gd: f64,
     theta_min: f64,
     theta_max: f64,
+    /// Fraction-to-the-boundary parameter τ (15) of the iteration.
+    tau: f64,
 }
 
 /// Accepted trial point.
@@ -591,6 +593,56 @@ struct Trial {
     x: Vec<f64>,
     f: f64,
     g: Vec<f64>,
+}
+
+/// A step accepted by the line search: the trial point, the direction it was taken along (the
+/// Newton or a second-order-correction direction), its step size α and whether it is an
+/// f-type (Armijo) step.
+struct Step {
+    trial: Trial,
+    dir: Dir,
+    alpha: f64,
+    ftype: bool,
+}
+
+/// The Newton system of an iteration (§2.1, (11)–(13)): Σ, the regularisation floor of the
+/// constraint rows, ∇φ_μ, the dual residual ∇φ_μ + J_cᵀλ and the constraint residual c.
+struct NewtonRhs {
+    sig: Vec<f64>,
+    corr: Vec<f64>,
+    gphi: Vec<f64>,
+    rv: Vec<f64>,
+    c: Vec<f64>,
+}
+
+/// A Newton step: the regularisations δ_w, δ_c of its factorisation, the slack-row weights q
+/// and the direction.
+struct Newton {
+    dw: f64,
+    dc: f64,
+    q: Vec<f64>,
+    dir: Dir,
+}
+
+/// State of the restoration phase: the Levenberg–Marquardt weight ρ, the constraint residual
+/// c at the current point, θ = ‖c‖₁ where the phase started and the fraction-to-the-boundary
+/// parameter τ.
+struct RestoState {
+    rho: f64,
+    c: Vec<f64>,
+    theta0: f64,
+    tau: f64,
+}
+
+/// An accepted restoration trial point with its derivatives, its constraint residual, the step
+/// size and the ratio of the actual to the predicted reduction of ‖c‖₂².
+struct RestoTrial {
+    trial: Trial,
+    grad: Vec<f64>,
+    jac: Vec<f64>,
+    c: Vec<f64>,
+    alpha: f64,
+    ratio: f64,
 }
 
 struct Solver<'a, P: Nlp + ?Sized> {
@@ -1042,7 +1094,6 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
         }
     }
 
-    /// Least-squares constraint multipliers (36); 0 when large or on failure.
     /// The given multipliers as the starting duals ([`IpmSettings::warm_multipliers`]): λ as
     /// given (0 on free rows), and each bound multiplier the larger of the given one and the
     /// central value already set; a slack's bound multipliers from its row's λ
@@ -1076,6 +1127,7 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
         }
     }
 
+    /// Least-squares constraint multipliers (36); 0 when large or on failure.
     fn ls_multipliers(&mut self) {
         let (nx, m) = (self.d.nx, self.d.m);
         if m == 0 {
@@ -1212,9 +1264,10 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
         r
     }
 
-    /// The restoration phase (module documentation).
+    /// The restoration phase (module documentation): the current point enters the filter,
+    /// then Levenberg–Marquardt iterations on ½‖c‖₂² ([`Self::restoration_iteration`]) until
+    /// a point is acceptable to it, the violation stalls or an iteration limit is reached.
     fn restore_steps(&mut self, iter: &mut usize) -> Resto {
-        let (nx, m) = (self.d.nx, self.d.m);
         let c0 = self.cvec(&self.v, &self.g);
         let theta0: f64 = c0.iter().map(|v| v.abs()).sum();
         let phi0 = self.barrier(&self.v, self.f);
@@ -1224,10 +1277,13 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
             return Resto::Success;
         }
         self.augment_filter(theta0, phi0);
-        let mut rho = 1e-2;
+        let mut rs = RestoState {
+            rho: 1e-2,
+            c: c0,
+            theta0,
+            tau: TAU_MIN.max(1.0 - self.mu),
+        };
         let mut history: Vec<f64> = Vec::new();
-        let mut c = c0;
-        let tau = TAU_MIN.max(1.0 - self.mu);
         for _ in 0..self.st.max_restoration_iterations {
             if self.deadline_passed() {
                 return Resto::Stop(Status::IterationLimit, "time budget reached".into());
@@ -1237,128 +1293,18 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
             }
             *iter += 1;
             self.stats.elastic_subproblems += 1;
-            let cn2: f64 = c.iter().map(|v| v * v).sum();
+            let cn2: f64 = rs.c.iter().map(|v| v * v).sum();
             history.push(cn2);
             let k = history.len();
             self.stats.iterations = *iter;
             if k > 25 && history[k - 1] > 0.99 * history[k - 26] {
-                if self.violation_stationarity(&c) <= 1e-3 {
-                    return self.restoration_failed(&c, "restoration stalls");
+                if self.violation_stationarity(&rs.c) <= 1e-3 {
+                    return self.restoration_failed(&rs.c, "restoration stalls");
                 }
                 history.clear();
             }
-            // LM step: min ½‖c + J d‖² + ½ dᵀ D d
-            // primal barrier Hessian μ/(v−l)² + μ/(u−v)²: keeps the steps interior
-            let mu = self.mu;
-            let bar: Vec<f64> = (0..self.d.nv)
-                .map(|j| {
-                    let mut s = 0.0;
-                    if self.d.has_lo(j) {
-                        s += mu / (self.v[j] - self.d.lo[j]).powi(2);
-                    }
-                    if self.d.has_hi(j) {
-                        s += mu / (self.d.hi[j] - self.v[j]).powi(2);
-                    }
-                    s
-                })
-                .collect();
-            let mut accepted = false;
-            while !accepted {
-                if rho > 1e12 {
-                    return self.restoration_failed(
-                        &c,
-                        "restoration: no step reduces the constraint violation",
-                    );
-                }
-                let tl = Instant::now();
-                self.kkt.set_base(None, &self.jac);
-                let xdiag: Vec<f64> = (0..nx).map(|j| rho + bar[j]).collect();
-                let q: Vec<f64> = (0..self.d.slack_row.len())
-                    .map(|k| 1.0 / (rho + bar[nx + k]))
-                    .collect();
-                let rowdiag: Vec<f64> = self
-                    .d
-                    .rows
-                    .iter()
-                    .map(|r| match *r {
-                        Row::Eq | Row::Free => -1.0,
-                        Row::Ineq(k) => -(1.0 + q[k]),
-                    })
-                    .collect();
-                self.stats.qp_solves += 1;
-                let tf = Instant::now();
-                let fr = self.kkt.factor(&xdiag, &rowdiag, false);
-                self.t_factor += tf.elapsed().as_secs_f64();
-                self.t_lin += tl.elapsed().as_secs_f64();
-                if fr == Factor::Singular {
-                    rho *= 10.0;
-                    continue;
-                }
-                let rv = vec![0.0; self.d.nv];
-                let dir = self.solve_reduced(&rv, &c, &q, &vec![0.0; m]);
-                // dir.dl is the linearised residual y = c + J d
-                let alpha = self.max_step(&self.v, &dir.dv, tau);
-                let lin2: f64 = c
-                    .iter()
-                    .zip(&dir.dl)
-                    .map(|(ci, yi)| ((1.0 - alpha) * ci + alpha * yi).powi(2))
-                    .sum();
-                let pred = cn2 - lin2;
-                if pred.is_nan() || pred <= 0.0 || !is_finite(&dir.dv) {
-                    rho *= 10.0;
-                    continue;
-                }
-                let vt: Vec<f64> = (0..self.d.nv)
-                    .map(|j| self.v[j] + alpha * dir.dv[j])
-                    .collect();
-                let xt = self.x_of(&vt);
-                let Some((ft, gt)) = self.eval_fg(&xt) else {
-                    rho *= 10.0;
-                    continue;
-                };
-                let ct = self.cvec(&vt, &gt);
-                let ct2: f64 = ct.iter().map(|v| v * v).sum();
-                let ratio = (cn2 - ct2) / pred;
-                if ratio < 1e-4 {
-                    rho *= 10.0;
-                    continue;
-                }
-                let Some((gradt, jact)) = self.eval_derivs(&xt) else {
-                    rho *= 10.0;
-                    continue;
-                };
-                accepted = true;
-                rho = if ratio > 0.25 {
-                    (rho / 10.0).max(1e-12)
-                } else {
-                    rho * 10.0
-                };
-                self.v = vt;
-                self.x = xt;
-                self.f = ft;
-                self.g = gt;
-                self.grad = gradt;
-                self.jac = jact;
-                c = ct;
-                self.safeguard_z();
-                self.stats.accepted_steps += 1;
-                let theta_t: f64 = c.iter().map(|v| v.abs()).sum();
-                let phi_t = self.barrier(&self.v, self.f);
-                if self.st.verbose {
-                    eprintln!(
-                        "ipm {:4}r f {:+.8e} inf_pr {:.2e} ρ {rho:.1e} α {alpha:.2e} ratio {ratio:.3}",
-                        *iter,
-                        self.f,
-                        inf_norm(&c)
-                    );
-                }
-                if (theta_t <= KAPPA_RESTO * theta0 && self.acceptable_to_filter(theta_t, phi_t))
-                    || inf_norm(&c) <= 0.1 * self.st.tol_feasibility
-                {
-                    self.ls_multipliers();
-                    self.safeguard_z();
-                    return Resto::Success;
-                }
+            if let Some(r) = self.restoration_iteration(&mut rs, cn2, *iter) {
+                return r;
             }
         }
         let c = self.cvec(&self.v, &self.g);
@@ -1366,6 +1312,157 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
             &c,
             "restoration phase did not reach a point acceptable to the filter",
         )
+    }
+
+    /// The primal barrier Hessian μ/(v−l)² + μ/(u−v)² of the restoration damping D (module
+    /// documentation): keeps the steps interior.
+    fn restoration_barrier(&self) -> Vec<f64> {
+        let mu = self.mu;
+        (0..self.d.nv)
+            .map(|j| {
+                let mut s = 0.0;
+                if self.d.has_lo(j) {
+                    s += mu / (self.v[j] - self.d.lo[j]).powi(2);
+                }
+                if self.d.has_hi(j) {
+                    s += mu / (self.d.hi[j] - self.v[j]).powi(2);
+                }
+                s
+            })
+            .collect()
+    }
+
+    /// One restoration iteration: ρ is raised tenfold until a step
+    /// ([`Self::restoration_trial`]) is accepted, then lowered tenfold (ratio > 0.25) or raised
+    /// again, and the point taken. Returns the end of the phase, if reached: success when the
+    /// point is acceptable to the filter with θ ≤ κ_resto θ₀, or when its violation is below a
+    /// tenth of the tolerance (λ then re-estimated by least squares); failure when ρ exceeds
+    /// 1e12.
+    fn restoration_iteration(
+        &mut self,
+        rs: &mut RestoState,
+        cn2: f64,
+        iter: usize,
+    ) -> Option<Resto> {
+        // LM step: min ½‖c + J d‖² + ½ dᵀ D d
+        let bar = self.restoration_barrier();
+        let t = loop {
+            if rs.rho > 1e12 {
+                return Some(self.restoration_failed(
+                    &rs.c,
+                    "restoration: no step reduces the constraint violation",
+                ));
+            }
+            match self.restoration_trial(rs, cn2, &bar) {
+                Some(t) => break t,
+                None => rs.rho *= 10.0,
+            }
+        };
+        rs.rho = if t.ratio > 0.25 {
+            (rs.rho / 10.0).max(1e-12)
+        } else {
+            rs.rho * 10.0
+        };
+        self.v = t.trial.v;
+        self.x = t.trial.x;
+        self.f = t.trial.f;
+        self.g = t.trial.g;
+        self.grad = t.grad;
+        self.jac = t.jac;
+        rs.c = t.c;
+        self.safeguard_z();
+        self.stats.accepted_steps += 1;
+        let theta_t: f64 = rs.c.iter().map(|v| v.abs()).sum();
+        let phi_t = self.barrier(&self.v, self.f);
+        if self.st.verbose {
+            eprintln!(
+                "ipm {:4}r f {:+.8e} inf_pr {:.2e} ρ {:.1e} α {:.2e} ratio {:.3}",
+                iter,
+                self.f,
+                inf_norm(&rs.c),
+                rs.rho,
+                t.alpha,
+                t.ratio
+            );
+        }
+        if (theta_t <= KAPPA_RESTO * rs.theta0 && self.acceptable_to_filter(theta_t, phi_t))
+            || inf_norm(&rs.c) <= 0.1 * self.st.tol_feasibility
+        {
+            self.ls_multipliers();
+            self.safeguard_z();
+            return Some(Resto::Success);
+        }
+        None
+    }
+
+    /// The Levenberg–Marquardt step for the damping ρ I + `bar` (the same sparse factorisation
+    /// as the Newton step) with the fraction-to-the-boundary rule, and its trial point: None
+    /// (ρ to be raised) when the matrix is singular, the predicted reduction of ‖c‖₂² is not
+    /// positive, an evaluation fails, or the actual reduction is below 1e-4 of the predicted.
+    fn restoration_trial(&mut self, rs: &RestoState, cn2: f64, bar: &[f64]) -> Option<RestoTrial> {
+        let (nx, m) = (self.d.nx, self.d.m);
+        let rho = rs.rho;
+        let tl = Instant::now();
+        self.kkt.set_base(None, &self.jac);
+        let xdiag: Vec<f64> = (0..nx).map(|j| rho + bar[j]).collect();
+        let q: Vec<f64> = (0..self.d.slack_row.len())
+            .map(|k| 1.0 / (rho + bar[nx + k]))
+            .collect();
+        let rowdiag: Vec<f64> = self
+            .d
+            .rows
+            .iter()
+            .map(|r| match *r {
+                Row::Eq | Row::Free => -1.0,
+                Row::Ineq(k) => -(1.0 + q[k]),
+            })
+            .collect();
+        self.stats.qp_solves += 1;
+        let tf = Instant::now();
+        let fr = self.kkt.factor(&xdiag, &rowdiag, false);
+        self.t_factor += tf.elapsed().as_secs_f64();
+        self.t_lin += tl.elapsed().as_secs_f64();
+        if fr == Factor::Singular {
+            return None;
+        }
+        let rv = vec![0.0; self.d.nv];
+        let dir = self.solve_reduced(&rv, &rs.c, &q, &vec![0.0; m]);
+        // dir.dl is the linearised residual y = c + J d
+        let alpha = self.max_step(&self.v, &dir.dv, rs.tau);
+        let lin2: f64 =
+            rs.c.iter()
+                .zip(&dir.dl)
+                .map(|(ci, yi)| ((1.0 - alpha) * ci + alpha * yi).powi(2))
+                .sum();
+        let pred = cn2 - lin2;
+        if pred.is_nan() || pred <= 0.0 || !is_finite(&dir.dv) {
+            return None;
+        }
+        let vt: Vec<f64> = (0..self.d.nv)
+            .map(|j| self.v[j] + alpha * dir.dv[j])
+            .collect();
+        let xt = self.x_of(&vt);
+        let (ft, gt) = self.eval_fg(&xt)?;
+        let ct = self.cvec(&vt, &gt);
+        let ct2: f64 = ct.iter().map(|v| v * v).sum();
+        let ratio = (cn2 - ct2) / pred;
+        if ratio < 1e-4 {
+            return None;
+        }
+        let (gradt, jact) = self.eval_derivs(&xt)?;
+        Some(RestoTrial {
+            trial: Trial {
+                v: vt,
+                x: xt,
+                f: ft,
+                g: gt,
+            },
+            grad: gradt,
+            jac: jact,
+            c: ct,
+            alpha,
+            ratio,
+        })
     }
 }
 
@@ -1384,63 +1481,21 @@ impl IpmSolver {
         let t_start = Instant::now();
         let st = &self.settings;
         let d = validate(nlp, x0, st.bound_relax_factor)?;
-        let (n, m, nx, nv) = (d.n, d.m, d.nx, d.nv);
+        let m = d.m;
 
         // starting point: bound push (§3.6)
-        let push = |l: f64, u: f64, x: f64| -> f64 {
-            let (hl, hu) = (l > f64::NEG_INFINITY, u < f64::INFINITY);
-            let pl = if hu {
-                (st.bound_push * l.abs().max(1.0)).min(st.bound_frac * (u - l))
-            } else {
-                st.bound_push * l.abs().max(1.0)
-            };
-            let pu = if hl {
-                (st.bound_push * u.abs().max(1.0)).min(st.bound_frac * (u - l))
-            } else {
-                st.bound_push * u.abs().max(1.0)
-            };
-            let mut y = x;
-            if hl && hu && l + pl > u - pu {
-                return 0.5 * (l + u);
-            }
-            if hl {
-                y = y.max(l + pl);
-            }
-            if hu {
-                y = y.min(u - pu);
-            }
-            y
-        };
-        let mut x: Vec<f64> = (0..n)
+        let x: Vec<f64> = (0..d.n)
             .map(|j| {
                 if d.lb[j] == d.ub[j] {
                     d.lb[j]
                 } else {
-                    push(d.lb[j], d.ub[j], x0[j])
+                    push_inside(st, d.lb[j], d.ub[j], x0[j])
                 }
             })
             .collect();
-        let mut v = vec![0.0; nv];
-        for (q, &j) in d.free.iter().enumerate() {
-            v[q] = x[j];
-        }
-        if nx + m == 0 {
+        if d.nx + m == 0 {
             // nothing to optimise: every variable is fixed and there are no constraints
-            let mut sol =
-                simple_result(Status::Optimal, "all variables fixed".into(), x, m, t_start);
-            match nlp.objective(&sol.x) {
-                Ok(f) if f.is_finite() => {
-                    sol.objective = f;
-                    sol.constraint_violation = 0.0;
-                    sol.kkt_residual = 0.0;
-                    sol.complementarity = 0.0;
-                }
-                _ => {
-                    sol.status = Status::NumericalFailure;
-                    sol.message = "objective evaluation failed".into();
-                }
-            }
-            return Ok(sol);
+            return Ok(all_fixed(nlp, x, m, t_start));
         }
         let kkt = match Kkt::new(&d, st.defer_constraint_pivots, st.verbose) {
             Ok(k) => k,
@@ -1448,12 +1503,84 @@ impl IpmSolver {
                 return Ok(simple_result(Status::NumericalFailure, msg, x, m, t_start));
             }
         };
+        let mut s = Solver::new(nlp, st, d, kkt, x, t_start);
+        if let Err(why) = s.initialise() {
+            return s.finish(Status::NumericalFailure, why.into());
+        }
+        s.run()
+    }
+}
+
+/// The starting value of a variable with bounds [l, u] (either may be infinite) pushed inside
+/// them (§3.6): by min(κ₁ max(1, |l|), κ₂ (u − l)) from each finite bound (κ₁ =
+/// [`IpmSettings::bound_push`], κ₂ = [`IpmSettings::bound_frac`]; κ₁ max(1, |l|) alone for a
+/// one-sided bound), the midpoint when the two pushes overlap.
+fn push_inside(st: &IpmSettings, l: f64, u: f64, x: f64) -> f64 {
+    let (hl, hu) = (l > f64::NEG_INFINITY, u < f64::INFINITY);
+    let pl = if hu {
+        (st.bound_push * l.abs().max(1.0)).min(st.bound_frac * (u - l))
+    } else {
+        st.bound_push * l.abs().max(1.0)
+    };
+    let pu = if hl {
+        (st.bound_push * u.abs().max(1.0)).min(st.bound_frac * (u - l))
+    } else {
+        st.bound_push * u.abs().max(1.0)
+    };
+    let mut y = x;
+    if hl && hu && l + pl > u - pu {
+        return 0.5 * (l + u);
+    }
+    if hl {
+        y = y.max(l + pl);
+    }
+    if hu {
+        y = y.min(u - pu);
+    }
+    y
+}
+
+/// The result for a problem without free variables and constraints: `x` (the fixed values)
+/// is optimal when its objective evaluates.
+fn all_fixed<P: Nlp + ?Sized>(nlp: &mut P, x: Vec<f64>, m: usize, t_start: Instant) -> NlpSolution {
+    let mut sol = simple_result(Status::Optimal, "all variables fixed".into(), x, m, t_start);
+    match nlp.objective(&sol.x) {
+        Ok(f) if f.is_finite() => {
+            sol.objective = f;
+            sol.constraint_violation = 0.0;
+            sol.kkt_residual = 0.0;
+            sol.complementarity = 0.0;
+        }
+        _ => {
+            sol.status = Status::NumericalFailure;
+            sol.message = "objective evaluation failed".into();
+        }
+    }
+    sol
+}
+
+impl<'a, P: Nlp + ?Sized> Solver<'a, P> {
+    /// The solver at the starting point `x` (already inside the bounds), nothing evaluated;
+    /// μ = μ₀, an empty filter.
+    fn new(
+        nlp: &'a mut P,
+        st: &'a IpmSettings,
+        d: Data,
+        kkt: Kkt,
+        x: Vec<f64>,
+        t_start: Instant,
+    ) -> Self {
+        let (n, m, nv) = (d.n, d.m, d.nv);
+        let mut v = vec![0.0; nv];
+        for (q, &j) in d.free.iter().enumerate() {
+            v[q] = x[j];
+        }
         let blocks: Vec<Vec<f64>> = d
             .shapes
             .iter()
             .map(|s| vec![0.0; s.vars.len().pow(2)])
             .collect();
-        let mut s = Solver {
+        Solver {
             nlp,
             st,
             kkt,
@@ -1463,8 +1590,8 @@ impl IpmSolver {
             t_hess: 0.0,
             t_factor: 0.0,
             t_start,
-            v: v.clone(),
-            x: x.clone(),
+            v,
+            x,
             f: f64::NAN,
             g: vec![0.0; m],
             grad: vec![0.0; n],
@@ -1481,24 +1608,32 @@ impl IpmSolver {
             theta_max: 0.0,
             theta_min: 0.0,
             d,
-        };
-        let fg = s.eval_fg(&x);
-        let dr = s.eval_derivs(&x);
-        let (Some((f, g)), Some((grad, jac))) = (fg, dr) else {
-            return s.finish(
-                Status::NumericalFailure,
-                "evaluation failed or non-finite value at the starting point".into(),
-            );
-        };
-        s.f = f;
-        s.g = g;
-        s.grad = grad;
-        s.jac = jac;
-        // slacks
-        for (k, &r) in s.d.slack_row.iter().enumerate() {
-            s.v[nx + k] = push(s.d.lo[nx + k], s.d.hi[nx + k], s.g[r]);
         }
-        v.copy_from_slice(&s.v);
+    }
+
+    /// Initialisation at the starting point (§3.6): f, g, ∇f and J evaluated, the slacks
+    /// s = g(x) pushed inside their bounds, the bound multipliers at
+    /// [`IpmSettings::bound_mult_init`] (or central, μ₀/distance, at most 1e3), λ the warm
+    /// multipliers or the least-squares estimate (36), the Hessian, and the filter's
+    /// θ_max = 1e4 max(1, θ₀), θ_min = 1e-4 max(1, θ₀) (§2.3). Returns the reason of a failed
+    /// evaluation.
+    fn initialise(&mut self) -> std::result::Result<(), &'static str> {
+        let st = self.st;
+        let (n, m, nx, nv) = (self.d.n, self.d.m, self.d.nx, self.d.nv);
+        let x = self.x.clone();
+        let fg = self.eval_fg(&x);
+        let dr = self.eval_derivs(&x);
+        let (Some((f, g)), Some((grad, jac))) = (fg, dr) else {
+            return Err("evaluation failed or non-finite value at the starting point");
+        };
+        self.f = f;
+        self.g = g;
+        self.grad = grad;
+        self.jac = jac;
+        // slacks
+        for (k, &r) in self.d.slack_row.iter().enumerate() {
+            self.v[nx + k] = push_inside(st, self.d.lo[nx + k], self.d.hi[nx + k], self.g[r]);
+        }
         let z0 = |dist: f64| {
             if st.bound_mult_central {
                 (st.mu_init / dist.max(1e-300)).min(Z_CENTRAL_MAX)
@@ -1507,11 +1642,11 @@ impl IpmSolver {
             }
         };
         for j in 0..nv {
-            if s.d.has_lo(j) {
-                s.zl[j] = z0(s.v[j] - s.d.lo[j]);
+            if self.d.has_lo(j) {
+                self.zl[j] = z0(self.v[j] - self.d.lo[j]);
             }
-            if s.d.has_hi(j) {
-                s.zu[j] = z0(s.d.hi[j] - s.v[j]);
+            if self.d.has_hi(j) {
+                self.zu[j] = z0(self.d.hi[j] - self.v[j]);
             }
         }
         let warm = st
@@ -1519,20 +1654,16 @@ impl IpmSolver {
             .as_ref()
             .filter(|w| w.constraints.len() == m && w.bounds.len() == n);
         match warm {
-            Some(w) => s.warm_duals(w),
-            None => s.ls_multipliers(),
+            Some(w) => self.warm_duals(w),
+            None => self.ls_multipliers(),
         }
-        if !s.eval_hessian() {
-            return s.finish(
-                Status::NumericalFailure,
-                "Hessian evaluation failed at the starting point".into(),
-            );
+        if !self.eval_hessian() {
+            return Err("Hessian evaluation failed at the starting point");
         }
-        let theta0: f64 = s.cvec(&s.v, &s.g).iter().map(|v| v.abs()).sum();
-        s.theta_max = 1e4 * theta0.max(1.0);
-        s.theta_min = 1e-4 * theta0.max(1.0);
-        x.clear();
-        s.run()
+        let theta0: f64 = self.cvec(&self.v, &self.g).iter().map(|v| v.abs()).sum();
+        self.theta_max = 1e4 * theta0.max(1.0);
+        self.theta_min = 1e-4 * theta0.max(1.0);
+        Ok(())
     }
 }
 
@@ -1645,67 +1776,285 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
         e0 <= self.st.tol && viol <= self.st.tol_feasibility
     }
 
+    /// The termination tests at the start of an iteration: optimal ([`Self::converged`]),
+    /// the time budget, the iteration limit.
+    fn termination(&self, iter: usize) -> Option<(Status, String)> {
+        if self.converged() {
+            return Some((Status::Optimal, "KKT conditions satisfied".into()));
+        }
+        if self.deadline_passed() {
+            return Some((Status::IterationLimit, "time budget reached".into()));
+        }
+        if iter >= self.st.max_iterations {
+            return Some((Status::IterationLimit, "iteration limit reached".into()));
+        }
+        None
+    }
+
+    /// The barrier update (§2.1, (7)): while E_μ ≤ κ_ε μ, μ ← max(tol/10, min(κ_μ μ, μ^θ_μ))
+    /// and the filter is reset.
+    fn update_barrier(&mut self) {
+        let mu_min = self.st.tol / 10.0;
+        while self.mu > mu_min && self.opt_error(self.mu).0 <= KAPPA_EPS * self.mu {
+            self.mu = mu_min.max((KAPPA_MU * self.mu).min(self.mu.powf(THETA_MU)));
+            self.filter.clear();
+        }
+    }
+
+    /// The right-hand side of the Newton system (11)–(13) at the iterate.
+    fn newton_rhs(&self) -> NewtonRhs {
+        let nv = self.d.nv;
+        let sig = self.sigma();
+        let floor = self.st.constraint_regularisation;
+        let corr: Vec<f64> = self
+            .d
+            .rows
+            .iter()
+            .map(|r| if *r == Row::Free { 0.0 } else { floor })
+            .collect();
+        let gphi = self.barrier_grad();
+        let jl = self.jct(&self.lam);
+        let rv: Vec<f64> = (0..nv).map(|j| gphi[j] + jl[j]).collect();
+        let c = self.cvec(&self.v, &self.g);
+        NewtonRhs {
+            sig,
+            corr,
+            gphi,
+            rv,
+            c,
+        }
+    }
+
+    /// The Newton step with inertia correction (§3.1); an inaccurate solve (static pivoting on
+    /// a strongly indefinite matrix, refined residual above 1e-3) is retried with a larger
+    /// δ_w, at most six factorisations in all, keeping the last finite direction. None when
+    /// no factorisation gives a finite direction.
+    fn newton_step(&mut self, sys: &NewtonRhs) -> Option<Newton> {
+        let nx = self.d.nx;
+        let mut dw_min = 0.0;
+        let mut newton = None;
+        for _ in 0..6 {
+            let Some((dw, dc)) = self.factor_newton(&sys.sig, dw_min) else {
+                break;
+            };
+            let q: Vec<f64> = (0..self.d.slack_row.len())
+                .map(|k| 1.0 / (sys.sig[nx + k] + dw))
+                .collect();
+            let dir = self.solve_reduced(&sys.rv, &sys.c, &q, &sys.corr);
+            let ok = is_finite(&dir.dv) && is_finite(&dir.dl);
+            if ok && self.last_residual <= 1e-3 {
+                newton = Some(Newton { dw, dc, q, dir });
+                break;
+            }
+            if ok {
+                newton = Some(Newton { dw, dc, q, dir });
+            }
+            dw_min = (8.0 * dw).max(DW_INIT);
+        }
+        newton
+    }
+
+    /// Trial point v + α dv: f and g there, θ = ‖c‖₁ and φ_μ; None when the evaluation fails.
+    fn trial_point(&mut self, dv: &[f64], alpha: f64) -> Option<(Trial, Vec<f64>, f64, f64)> {
+        let vt: Vec<f64> = (0..self.d.nv).map(|j| self.v[j] + alpha * dv[j]).collect();
+        let xt = self.x_of(&vt);
+        let (ft, gt) = self.eval_fg(&xt)?;
+        let ct = self.cvec(&vt, &gt);
+        let theta_t: f64 = ct.iter().map(|v| v.abs()).sum();
+        let phi_t = self.barrier(&vt, ft);
+        Some((
+            Trial {
+                v: vt,
+                x: xt,
+                f: ft,
+                g: gt,
+            },
+            ct,
+            theta_t,
+            phi_t,
+        ))
+    }
+
+    /// The backtracking filter line search (§2.3) from α_max (fraction to the boundary, (15)),
+    /// halving α down to α_min `amin` (23), at most 60 trials, with second-order corrections
+    /// on the first trial when it does not reduce θ (§2.4). A tiny step (every component at
+    /// the rounding level of v, the point feasible) is accepted without the filter test.
+    /// Returns the accepted step, if any, and the number of trials.
+    fn line_search(
+        &mut self,
+        sys: &NewtonRhs,
+        nw: &Newton,
+        lsr: &LsRef,
+        amin: f64,
+    ) -> (Option<Step>, usize) {
+        let st = self.st;
+        let nv = self.d.nv;
+        let dir = &nw.dir;
+        let alpha_max = self.max_step(&self.v, &dir.dv, lsr.tau);
+        // tiny step: accept without line search
+        let tiny = (0..nv)
+            .all(|j| dir.dv[j].abs() <= 10.0 * f64::EPSILON * (1.0 + self.v[j].abs()))
+            && inf_norm(&sys.c) <= st.tol_feasibility;
+        let mut alpha = alpha_max;
+        let mut first = true;
+        let mut ls = 0usize;
+        while (alpha >= amin || tiny) && ls < 60 {
+            ls += 1;
+            let Some((trial, ct, theta_t, phi_t)) = self.trial_point(&dir.dv, alpha) else {
+                alpha *= 0.5;
+                first = false;
+                continue;
+            };
+            if let Some(ftype) = if tiny {
+                Some(false)
+            } else {
+                self.accept(lsr, theta_t, phi_t, alpha)
+            } {
+                let dir = Dir {
+                    dv: dir.dv.clone(),
+                    dl: dir.dl.clone(),
+                };
+                return (
+                    Some(Step {
+                        trial,
+                        dir,
+                        alpha,
+                        ftype,
+                    }),
+                    ls,
+                );
+            }
+            if first && theta_t >= lsr.theta && st.max_soc > 0 {
+                if let Some(step) = self.second_order_corrections(sys, nw, lsr, alpha, &ct, theta_t)
+                {
+                    return (Some(step), ls);
+                }
+            }
+            first = false;
+            alpha *= 0.5;
+        }
+        (None, ls)
+    }
+
+    /// Up to [`IpmSettings::max_soc`] second-order corrections (§2.4) of the trial step α
+    /// (residual `ct`, θ = `theta_t` there): the Newton system re-solved with the constraint
+    /// residual c_soc = α c + c(v + α d), then α_soc c_soc + c(v_soc), each corrected point
+    /// tested by the filter for the step size α; they stop when θ falls by less than κ_soc.
+    fn second_order_corrections(
+        &mut self,
+        sys: &NewtonRhs,
+        nw: &Newton,
+        lsr: &LsRef,
+        alpha: f64,
+        ct: &[f64],
+        theta_t: f64,
+    ) -> Option<Step> {
+        let mut csoc: Vec<f64> = (0..sys.c.len()).map(|i| alpha * sys.c[i] + ct[i]).collect();
+        let mut theta_soc_t = theta_t;
+        for _ in 0..self.st.max_soc {
+            self.stats.second_order_attempts += 1;
+            let ds = self.solve_reduced(&sys.rv, &csoc, &nw.q, &sys.corr);
+            let asoc = self.max_step(&self.v, &ds.dv, lsr.tau);
+            let (trial, cs, ths, phs) = self.trial_point(&ds.dv, asoc)?;
+            if let Some(ftype) = self.accept(lsr, ths, phs, alpha) {
+                self.stats.second_order_corrections += 1;
+                return Some(Step {
+                    trial,
+                    dir: ds,
+                    alpha: asoc,
+                    ftype,
+                });
+            }
+            if ths > KAPPA_SOC * theta_soc_t {
+                return None;
+            }
+            theta_soc_t = ths;
+            for i in 0..csoc.len() {
+                csoc[i] = asoc * csoc[i] + cs[i];
+            }
+        }
+        None
+    }
+
+    /// The restoration phase entered from the main loop, then the Hessian at its end point.
+    /// Returns the status and message that end the solve, if any.
+    fn restoration(&mut self, iter: &mut usize) -> Option<(Status, String)> {
+        match self.restore(iter) {
+            Resto::Success => {
+                if self.eval_hessian() {
+                    None
+                } else {
+                    Some((Status::NumericalFailure, "Hessian evaluation failed".into()))
+                }
+            }
+            Resto::Infeasible(msg) => Some((Status::Infeasible, msg)),
+            Resto::Stop(status, msg) => Some((status, msg)),
+        }
+    }
+
+    /// The bound-multiplier step (§2.1, (13)) with its own fraction-to-the-boundary step size
+    /// α_z (15), and λ ← λ + α dλ. Returns α_z.
+    fn dual_step(&mut self, dir: &Dir, alpha: f64, tau: f64) -> f64 {
+        let nv = self.d.nv;
+        let (dzl, dzu) = self.dz(&dir.dv);
+        let mut az: f64 = 1.0;
+        for j in 0..nv {
+            if dzl[j] < 0.0 && self.d.has_lo(j) {
+                az = az.min(-tau * self.zl[j] / dzl[j]);
+            }
+            if dzu[j] < 0.0 && self.d.has_hi(j) {
+                az = az.min(-tau * self.zu[j] / dzu[j]);
+            }
+        }
+        for j in 0..nv {
+            if self.d.has_lo(j) {
+                self.zl[j] += az * dzl[j];
+            }
+            if self.d.has_hi(j) {
+                self.zu[j] += az * dzu[j];
+            }
+        }
+        for i in 0..self.lam.len() {
+            self.lam[i] += alpha * dir.dl[i];
+        }
+        az
+    }
+
+    /// For the verbose log: the largest component of the step dv and the one that blocks its
+    /// fraction-to-the-boundary step.
+    fn step_info(&self, dv: &[f64], tau: f64) -> String {
+        let big = (0..self.d.nv)
+            .max_by(|&a, &b| dv[a].abs().total_cmp(&dv[b].abs()))
+            .map(|j| self.describe_v(j))
+            .unwrap_or_default();
+        let blk = self
+            .blocking(&self.v, dv, tau)
+            .map(|j| self.describe_v(j))
+            .unwrap_or_default();
+        format!(" | max |d|: {big} | blocks: {blk}")
+    }
+
+    /// The main loop (module documentation): termination tests, barrier update, Newton step,
+    /// filter line search, restoration when the factorisation or the line search fails, and
+    /// the primal-dual step with the Hessian at the new point.
     fn run(mut self) -> Result<NlpSolution> {
         let st = self.st;
-        let (nx, nv) = (self.d.nx, self.d.nv);
+        let nv = self.d.nv;
         let mut iter = 0usize;
         let mut fact_failures = 0usize;
         let mut feasible_restos = 0usize;
-        let mu_min = st.tol / 10.0;
         loop {
             self.stats.iterations = iter;
-            if self.converged() {
-                return self.finish(Status::Optimal, "KKT conditions satisfied".into());
-            }
-            if self.deadline_passed() {
-                return self.finish(Status::IterationLimit, "time budget reached".into());
-            }
-            if iter >= st.max_iterations {
-                return self.finish(Status::IterationLimit, "iteration limit reached".into());
+            if let Some((status, message)) = self.termination(iter) {
+                return self.finish(status, message);
             }
             // barrier update (§2.1)
-            while self.mu > mu_min && self.opt_error(self.mu).0 <= KAPPA_EPS * self.mu {
-                self.mu = mu_min.max((KAPPA_MU * self.mu).min(self.mu.powf(THETA_MU)));
-                self.filter.clear();
-            }
+            self.update_barrier();
             let tau = TAU_MIN.max(1.0 - self.mu);
             iter += 1;
 
-            let sig = self.sigma();
-            let floor = st.constraint_regularisation;
-            let corr: Vec<f64> = self
-                .d
-                .rows
-                .iter()
-                .map(|r| if *r == Row::Free { 0.0 } else { floor })
-                .collect();
-            let gphi = self.barrier_grad();
-            let jl = self.jct(&self.lam);
-            let rv: Vec<f64> = (0..nv).map(|j| gphi[j] + jl[j]).collect();
-            let c = self.cvec(&self.v, &self.g);
-            // Newton step; an inaccurate solve (static pivoting on a strongly indefinite
-            // matrix) is retried with a larger δ_w
-            let mut dw_min = 0.0;
-            let mut newton = None;
-            for _ in 0..6 {
-                let Some((dw, dc)) = self.factor_newton(&sig, dw_min) else {
-                    break;
-                };
-                let q: Vec<f64> = (0..self.d.slack_row.len())
-                    .map(|k| 1.0 / (sig[nx + k] + dw))
-                    .collect();
-                let dir = self.solve_reduced(&rv, &c, &q, &corr);
-                let ok = is_finite(&dir.dv) && is_finite(&dir.dl);
-                if ok && self.last_residual <= 1e-3 {
-                    newton = Some((dw, dc, q, dir));
-                    break;
-                }
-                if ok {
-                    newton = Some((dw, dc, q, dir));
-                }
-                dw_min = (8.0 * dw).max(DW_INIT);
-            }
-            let Some((dw, dc, q, dir)) = newton else {
+            let sys = self.newton_rhs();
+            let Some(nw) = self.newton_step(&sys) else {
                 fact_failures += 1;
                 if fact_failures >= 3 {
                     return self.finish(
@@ -1713,136 +2062,38 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
                         "KKT factorisation failed repeatedly (inertia correction)".into(),
                     );
                 }
-                match self.restore(&mut iter) {
-                    Resto::Success => {
-                        if !self.eval_hessian() {
-                            return self.finish(
-                                Status::NumericalFailure,
-                                "Hessian evaluation failed".into(),
-                            );
-                        }
-                        continue;
-                    }
-                    Resto::Infeasible(msg) => return self.finish(Status::Infeasible, msg),
-                    Resto::Stop(status, msg) => return self.finish(status, msg),
+                match self.restoration(&mut iter) {
+                    Some((status, message)) => return self.finish(status, message),
+                    None => continue,
                 }
             };
             fact_failures = 0;
-            let theta: f64 = c.iter().map(|v| v.abs()).sum();
+            let theta: f64 = sys.c.iter().map(|v| v.abs()).sum();
             let phi = self.barrier(&self.v, self.f);
-            let gd: f64 = (0..nv).map(|j| gphi[j] * dir.dv[j]).sum();
+            let gd: f64 = (0..nv).map(|j| sys.gphi[j] * nw.dir.dv[j]).sum();
             let lsr = LsRef {
                 theta,
                 phi,
                 gd,
                 theta_min: self.theta_min,
                 theta_max: self.theta_max,
+                tau,
             };
-            let alpha_max = self.max_step(&self.v, &dir.dv, tau);
             let amin = self.alpha_min(&lsr);
-            // tiny step: accept without line search
-            let tiny = (0..nv)
-                .all(|j| dir.dv[j].abs() <= 10.0 * f64::EPSILON * (1.0 + self.v[j].abs()))
-                && inf_norm(&c) <= st.tol_feasibility;
-
             // backtracking line search with second-order corrections
-            let mut alpha = alpha_max;
-            let mut first = true;
-            let mut chosen: Option<(Trial, Dir, f64, bool)> = None; // trial, dir, α, f-type
-            let mut ls = 0usize;
-            while chosen.is_none() && (alpha >= amin || tiny) && ls < 60 {
-                ls += 1;
-                let vt: Vec<f64> = (0..nv).map(|j| self.v[j] + alpha * dir.dv[j]).collect();
-                let xt = self.x_of(&vt);
-                let Some((ft, gt)) = self.eval_fg(&xt) else {
-                    alpha *= 0.5;
-                    first = false;
-                    continue;
-                };
-                let ct = self.cvec(&vt, &gt);
-                let theta_t: f64 = ct.iter().map(|v| v.abs()).sum();
-                let phi_t = self.barrier(&vt, ft);
-                if let Some(ftype) = if tiny {
-                    Some(false)
-                } else {
-                    self.accept(&lsr, theta_t, phi_t, alpha)
-                } {
-                    chosen = Some((
-                        Trial {
-                            v: vt,
-                            x: xt,
-                            f: ft,
-                            g: gt,
-                        },
-                        Dir {
-                            dv: dir.dv.clone(),
-                            dl: dir.dl.clone(),
-                        },
-                        alpha,
-                        ftype,
-                    ));
-                    break;
-                }
-                if first && theta_t >= theta && st.max_soc > 0 {
-                    // second-order corrections (§2.4)
-                    let mut csoc: Vec<f64> = (0..c.len()).map(|i| alpha * c[i] + ct[i]).collect();
-                    let mut theta_soc_t = theta_t;
-                    for _ in 0..st.max_soc {
-                        self.stats.second_order_attempts += 1;
-                        let ds = self.solve_reduced(&rv, &csoc, &q, &corr);
-                        let asoc = self.max_step(&self.v, &ds.dv, tau);
-                        let vs: Vec<f64> = (0..nv).map(|j| self.v[j] + asoc * ds.dv[j]).collect();
-                        let xs = self.x_of(&vs);
-                        let Some((fs, gs)) = self.eval_fg(&xs) else {
-                            break;
-                        };
-                        let cs = self.cvec(&vs, &gs);
-                        let ths: f64 = cs.iter().map(|v| v.abs()).sum();
-                        let phs = self.barrier(&vs, fs);
-                        if let Some(ftype) = self.accept(&lsr, ths, phs, alpha) {
-                            self.stats.second_order_corrections += 1;
-                            chosen = Some((
-                                Trial {
-                                    v: vs,
-                                    x: xs,
-                                    f: fs,
-                                    g: gs,
-                                },
-                                ds,
-                                asoc,
-                                ftype,
-                            ));
-                            break;
-                        }
-                        if ths > KAPPA_SOC * theta_soc_t {
-                            break;
-                        }
-                        theta_soc_t = ths;
-                        for i in 0..c.len() {
-                            csoc[i] = asoc * csoc[i] + cs[i];
-                        }
-                    }
-                    if chosen.is_some() {
-                        break;
-                    }
-                }
-                first = false;
-                alpha *= 0.5;
-            }
+            let (chosen, ls) = self.line_search(&sys, &nw, &lsr, amin);
             // derivatives at the accepted point
             let accepted = match chosen {
-                Some((trial, sdir, a, ftype)) => self
-                    .eval_derivs(&trial.x)
-                    .map(|(gr, jc)| (trial, sdir, a, ftype, gr, jc)),
+                Some(step) => self.eval_derivs(&step.trial.x).map(|dr| (step, dr)),
                 None => None,
             };
-            let Some((trial, sdir, a, ftype, gradt, jact)) = accepted else {
+            let Some((step, (gradt, jact))) = accepted else {
                 if st.verbose {
                     eprintln!(
                         "ipm {iter:4} line search failed (α_min {amin:.2e}, θ {theta:.2e}): restoration"
                     );
                 }
-                if inf_norm(&c) <= st.tol_feasibility {
+                if inf_norm(&sys.c) <= st.tol_feasibility {
                     feasible_restos += 1;
                     if feasible_restos > 3 {
                         return self.finish(
@@ -1851,64 +2102,28 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
                         );
                     }
                 }
-                match self.restore(&mut iter) {
-                    Resto::Success => {
-                        if !self.eval_hessian() {
-                            return self.finish(
-                                Status::NumericalFailure,
-                                "Hessian evaluation failed".into(),
-                            );
-                        }
-                        continue;
-                    }
-                    Resto::Infeasible(msg) => return self.finish(Status::Infeasible, msg),
-                    Resto::Stop(status, msg) => return self.finish(status, msg),
+                match self.restoration(&mut iter) {
+                    Some((status, message)) => return self.finish(status, message),
+                    None => continue,
                 }
             };
             feasible_restos = 0;
-            if !ftype {
+            if !step.ftype {
                 self.augment_filter(theta, phi);
             }
             // dual steps
-            let (dzl, dzu) = self.dz(&sdir.dv);
-            let mut az: f64 = 1.0;
-            for j in 0..nv {
-                if dzl[j] < 0.0 && self.d.has_lo(j) {
-                    az = az.min(-tau * self.zl[j] / dzl[j]);
-                }
-                if dzu[j] < 0.0 && self.d.has_hi(j) {
-                    az = az.min(-tau * self.zu[j] / dzu[j]);
-                }
-            }
-            for j in 0..nv {
-                if self.d.has_lo(j) {
-                    self.zl[j] += az * dzl[j];
-                }
-                if self.d.has_hi(j) {
-                    self.zu[j] += az * dzu[j];
-                }
-            }
-            for i in 0..self.lam.len() {
-                self.lam[i] += a * sdir.dl[i];
-            }
-            let dnorm = inf_norm(&sdir.dv);
+            let a = step.alpha;
+            let az = self.dual_step(&step.dir, a, tau);
+            let dnorm = inf_norm(&step.dir.dv);
             let why = if st.verbose {
-                let big = (0..nv)
-                    .max_by(|&a, &b| sdir.dv[a].abs().total_cmp(&sdir.dv[b].abs()))
-                    .map(|j| self.describe_v(j))
-                    .unwrap_or_default();
-                let blk = self
-                    .blocking(&self.v, &sdir.dv, tau)
-                    .map(|j| self.describe_v(j))
-                    .unwrap_or_default();
-                format!(" | max |d|: {big} | blocks: {blk}")
+                self.step_info(&step.dir.dv, tau)
             } else {
                 String::new()
             };
-            self.v = trial.v;
-            self.x = trial.x;
-            self.f = trial.f;
-            self.g = trial.g;
+            self.v = step.trial.v;
+            self.x = step.trial.x;
+            self.f = step.trial.f;
+            self.g = step.trial.g;
             self.grad = gradt;
             self.jac = jact;
             self.safeguard_z();
@@ -1917,10 +2132,12 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
                 let (_, dual) = self.opt_error(self.mu);
                 let cn = inf_norm(&self.cvec(&self.v, &self.g));
                 eprintln!(
-                    "ipm {iter:4} f {:+.8e} inf_pr {cn:.2e} inf_du {dual:.2e} lg(mu) {:5.2} |d| {dnorm:.2e} δw {dw:.1e} δc {dc:.1e} α_pr {a:.2e} α_du {az:.2e} ls {ls}{}{why}",
+                    "ipm {iter:4} f {:+.8e} inf_pr {cn:.2e} inf_du {dual:.2e} lg(mu) {:5.2} |d| {dnorm:.2e} δw {:.1e} δc {:.1e} α_pr {a:.2e} α_du {az:.2e} ls {ls}{}{why}",
                     self.f,
                     self.mu.log10(),
-                    if ftype { " f" } else { " h" }
+                    nw.dw,
+                    nw.dc,
+                    if step.ftype { " f" } else { " h" }
                 );
             }
             if !self.eval_hessian() && self.st.verbose {

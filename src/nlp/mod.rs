@@ -10,12 +10,16 @@
 //!   ([`IpmSolver`], Wächter & Biegler 2006) for problems without cones, selected for the
 //!   optimal-control layer by [`SqpSettings::method`] ([`NlpMethod`]).
 //! - [`check`]: finite-difference checks of a problem's derivatives.
-//! - [`hs`]: Hock–Schittkowski reference problems (bench and tests).
+//!
+//! The Hock–Schittkowski reference problems the solvers are tested and benchmarked on are test
+//! fixtures (tests/fixtures/hs.rs), outside the library.
 //!
 //! Nothing here knows about rockets.
 
 pub mod check;
-pub mod hs;
+#[cfg(test)]
+#[path = "../../tests/fixtures/hs.rs"]
+mod hs;
 pub mod ipm;
 pub mod problem;
 mod qp;

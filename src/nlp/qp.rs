@@ -121,6 +121,264 @@ fn csc_pattern(
     )
 }
 
+/// Per Jacobian entry of a free variable and row of its constraint: (Jacobian index, position
+/// in A's values, sign).
+type JacMap = Vec<(usize, usize, f64)>;
+
+/// For each Hessian block and dense entry, its position in P's values (none for fixed
+/// variables and the lower triangle).
+type BlockPos = Vec<Vec<Option<usize>>>;
+
+/// The row and column layout of the subproblem: constraint rows (equalities first, in the zero
+/// cone, then the inequality rows), one nonnegativity row per elastic slack, two bound rows per
+/// free variable, then the SOC rows; the columns are the free variables then the slacks.
+struct Layout {
+    /// Free variables.
+    nf: usize,
+    /// Equality rows (zero cone).
+    n_eq: usize,
+    /// Elastic slacks (two per equality, one per finite inequality bound).
+    n_slack: usize,
+    /// First slack-nonnegativity row.
+    slack_row0: usize,
+    /// First bound row.
+    bound_row0: usize,
+    /// First SOC row.
+    soc_row0: usize,
+    /// Rows in all.
+    m_rows: usize,
+    /// Columns in all (free variables and slacks).
+    nz: usize,
+}
+
+/// The free variables (q → NLP variable) and the free index of each NLP variable.
+fn free_variables(fixed: &[bool]) -> (Vec<usize>, Vec<Option<usize>>) {
+    let n = fixed.len();
+    let mut free = Vec::new();
+    let mut free_of = vec![None; n];
+    for j in 0..n {
+        if !fixed[j] {
+            free_of[j] = Some(free.len());
+            free.push(j);
+        }
+    }
+    (free, free_of)
+}
+
+/// The rows of each constraint and the layout: equalities first (zero cone), then
+/// inequality rows, slack rows, bound rows (nonnegative cone), then SOCs.
+fn constraint_rows(
+    cl: &[f64],
+    cu: &[f64],
+    nf: usize,
+    socs: &[SocConstraint],
+) -> (Vec<ConRows>, Layout) {
+    let m = cl.len();
+    let mut con_rows = vec![ConRows::Free; m];
+    let mut n_eq = 0;
+    for i in 0..m {
+        if cl[i] == cu[i] {
+            con_rows[i] = ConRows::Eq { row: n_eq };
+            n_eq += 1;
+        }
+    }
+    let mut row = n_eq;
+    let mut n_slack = 2 * n_eq;
+    for i in 0..m {
+        if cl[i] != cu[i] {
+            let lower = if cl[i].is_finite() {
+                row += 1;
+                n_slack += 1;
+                Some(row - 1)
+            } else {
+                None
+            };
+            let upper = if cu[i].is_finite() {
+                row += 1;
+                n_slack += 1;
+                Some(row - 1)
+            } else {
+                None
+            };
+            con_rows[i] = if lower.is_none() && upper.is_none() {
+                ConRows::Free
+            } else {
+                ConRows::Ineq { lower, upper }
+            };
+        }
+    }
+    let slack_row0 = row;
+    let bound_row0 = slack_row0 + n_slack;
+    let soc_row0 = bound_row0 + 2 * nf;
+    let soc_rows: usize = socs.iter().map(|s| s.vars.len() + 1).sum();
+    let layout = Layout {
+        nf,
+        n_eq,
+        n_slack,
+        slack_row0,
+        bound_row0,
+        soc_row0,
+        m_rows: soc_row0 + soc_rows,
+        nz: nf + n_slack,
+    };
+    (con_rows, layout)
+}
+
+/// The constant part of A and its pattern (slack, bound and SOC entries, and one entry per
+/// Jacobian entry of a free variable and row of its constraint): returns A's pattern, its
+/// constant values and, per Jacobian entry, (Jacobian index, A position, sign).
+fn a_structure(
+    lay: &Layout,
+    con_rows: &[ConRows],
+    free_of: &[Option<usize>],
+    jac_structure: &[(usize, usize)],
+    socs: &[SocConstraint],
+) -> (CscMatrix<f64>, Vec<f64>, JacMap) {
+    let nf = lay.nf;
+    let mut entries: Vec<(usize, usize)> = Vec::new();
+    let mut base: Vec<f64> = Vec::new();
+    let mut jac_src: Vec<(usize, usize, f64)> = Vec::new(); // (entry idx, jac k, sign)
+                                                            // per-constraint rows with sign for jacobian entries
+    let mut rows_of: Vec<Vec<(usize, f64)>> = vec![Vec::new(); con_rows.len()];
+    let mut slack = nf;
+    for (i, cr) in con_rows.iter().enumerate() {
+        match *cr {
+            ConRows::Free => {}
+            ConRows::Eq { row } => {
+                rows_of[i].push((row, 1.0));
+                entries.push((row, slack));
+                base.push(1.0);
+                entries.push((row, slack + 1));
+                base.push(-1.0);
+                slack += 2;
+            }
+            ConRows::Ineq { lower, upper } => {
+                if let Some(r) = lower {
+                    rows_of[i].push((r, -1.0));
+                    entries.push((r, slack));
+                    base.push(-1.0);
+                    slack += 1;
+                }
+                if let Some(r) = upper {
+                    rows_of[i].push((r, 1.0));
+                    entries.push((r, slack));
+                    base.push(-1.0);
+                    slack += 1;
+                }
+            }
+        }
+    }
+    debug_assert_eq!(slack, lay.nz);
+    for s in 0..lay.n_slack {
+        entries.push((lay.slack_row0 + s, nf + s));
+        base.push(-1.0);
+    }
+    for q in 0..nf {
+        entries.push((lay.bound_row0 + 2 * q, q));
+        base.push(1.0);
+        entries.push((lay.bound_row0 + 2 * q + 1, q));
+        base.push(-1.0);
+    }
+    let mut r = lay.soc_row0;
+    for s in socs {
+        r += 1; // head row: constant
+        for (l, &v) in s.vars.iter().enumerate() {
+            if let Some(q) = free_of[v] {
+                entries.push((r, q));
+                base.push(-s.factor[l]);
+            }
+            r += 1;
+        }
+    }
+    for (k, &(ri, cj)) in jac_structure.iter().enumerate() {
+        if let Some(q) = free_of[cj] {
+            for &(row, sign) in &rows_of[ri] {
+                jac_src.push((entries.len(), k, sign));
+                entries.push((row, q));
+                base.push(0.0);
+            }
+        }
+    }
+    let (a_pattern, pos) = csc_pattern(lay.m_rows, lay.nz, &entries);
+    let mut a_base = vec![0.0; a_pattern.nzval.len()];
+    for (e, &p) in pos.iter().enumerate() {
+        a_base[p] += base[e];
+    }
+    let jac_map = jac_src.iter().map(|&(e, k, s)| (k, pos[e], s)).collect();
+    (a_pattern, a_base, jac_map)
+}
+
+/// P's pattern (upper triangle): the diagonal of the free variables plus the entries of the
+/// Hessian blocks. Returns the pattern, the positions of the diagonal and, for each block and
+/// dense entry, its position (none for fixed variables and the lower triangle).
+fn p_structure(
+    nf: usize,
+    nz: usize,
+    free_of: &[Option<usize>],
+    hess_blocks: &[Vec<usize>],
+) -> (CscMatrix<f64>, Vec<usize>, BlockPos) {
+    let mut pent: Vec<(usize, usize)> = (0..nf).map(|q| (q, q)).collect();
+    let mut block_src: Vec<Vec<Option<usize>>> = Vec::with_capacity(hess_blocks.len());
+    for vars in hess_blocks {
+        let k = vars.len();
+        let mut src = vec![None; k * k];
+        for a in 0..k {
+            for bb in 0..k {
+                if let (Some(qa), Some(qb)) = (free_of[vars[a]], free_of[vars[bb]]) {
+                    if qa <= qb {
+                        src[a * k + bb] = Some(pent.len());
+                        pent.push((qa, qb));
+                    }
+                }
+            }
+        }
+        block_src.push(src);
+    }
+    let (p_pattern, ppos) = csc_pattern(nz, nz, &pent);
+    let p_diag_pos = ppos[..nf].to_vec();
+    let block_pos = block_src
+        .into_iter()
+        .map(|src| src.into_iter().map(|o| o.map(|e| ppos[e])).collect())
+        .collect();
+    (p_pattern, p_diag_pos, block_pos)
+}
+
+/// The cones of the rows: zero (equalities), nonnegative (inequality, slack and bound rows),
+/// one second-order cone per SOC.
+fn cones(lay: &Layout, socs: &[SocConstraint]) -> Vec<SupportedConeT<f64>> {
+    let mut cones = Vec::new();
+    if lay.n_eq > 0 {
+        cones.push(SupportedConeT::ZeroConeT(lay.n_eq));
+    }
+    if lay.soc_row0 > lay.n_eq {
+        cones.push(SupportedConeT::NonnegativeConeT(lay.soc_row0 - lay.n_eq));
+    }
+    for s in socs {
+        cones.push(SupportedConeT::SecondOrderConeT(s.vars.len() + 1));
+    }
+    cones
+}
+
+/// Clarabel's settings: quiet, no presolve, explicit zeros kept (the pattern is fixed), the
+/// given iteration limit, gap and feasibility tolerance and iterative refinement.
+fn clarabel_settings(
+    qp_max_iterations: u32,
+    qp_tolerance: f64,
+    qp_iterative_refinement: bool,
+) -> DefaultSettings<f64> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .input_sparse_dropzeros(false)
+        .max_iter(qp_max_iterations)
+        .tol_gap_abs(qp_tolerance)
+        .tol_gap_rel(qp_tolerance)
+        .tol_feas(qp_tolerance)
+        .iterative_refinement_enable(qp_iterative_refinement)
+        .build()
+        .unwrap_or_default()
+}
+
 impl Subproblem {
     /// Builds the structure. `fixed[j]` marks variables removed from the subproblem.
     #[allow(clippy::too_many_arguments)]
@@ -135,177 +393,14 @@ impl Subproblem {
         qp_tolerance: f64,
         qp_iterative_refinement: bool,
     ) -> Self {
-        let n = fixed.len();
-        let m = cl.len();
-        let mut free = Vec::new();
-        let mut free_of = vec![None; n];
-        for j in 0..n {
-            if !fixed[j] {
-                free_of[j] = Some(free.len());
-                free.push(j);
-            }
-        }
+        let (free, free_of) = free_variables(fixed);
         let nf = free.len();
-        // rows: equalities first (zero cone), then inequality rows, slack rows, bound rows
-        // (nonnegative cone), then SOCs.
-        let mut con_rows = vec![ConRows::Free; m];
-        let mut n_eq = 0;
-        for i in 0..m {
-            if cl[i] == cu[i] {
-                con_rows[i] = ConRows::Eq { row: n_eq };
-                n_eq += 1;
-            }
-        }
-        let mut row = n_eq;
-        let mut n_slack = 2 * n_eq;
-        for i in 0..m {
-            if cl[i] != cu[i] {
-                let lower = if cl[i].is_finite() {
-                    row += 1;
-                    n_slack += 1;
-                    Some(row - 1)
-                } else {
-                    None
-                };
-                let upper = if cu[i].is_finite() {
-                    row += 1;
-                    n_slack += 1;
-                    Some(row - 1)
-                } else {
-                    None
-                };
-                con_rows[i] = if lower.is_none() && upper.is_none() {
-                    ConRows::Free
-                } else {
-                    ConRows::Ineq { lower, upper }
-                };
-            }
-        }
-        let slack_row0 = row;
-        let bound_row0 = slack_row0 + n_slack;
-        let soc_row0 = bound_row0 + 2 * nf;
-        let soc_rows: usize = socs.iter().map(|s| s.vars.len() + 1).sum();
-        let m_rows = soc_row0 + soc_rows;
-        let nz = nf + n_slack;
-
-        // A triplets
-        let mut entries: Vec<(usize, usize)> = Vec::new();
-        let mut base: Vec<f64> = Vec::new();
-        let mut jac_src: Vec<(usize, usize, f64)> = Vec::new(); // (entry idx, jac k, sign)
-                                                                // per-constraint rows with sign for jacobian entries
-        let mut rows_of: Vec<Vec<(usize, f64)>> = vec![Vec::new(); m];
-        let mut slack = nf;
-        for i in 0..m {
-            match con_rows[i] {
-                ConRows::Free => {}
-                ConRows::Eq { row } => {
-                    rows_of[i].push((row, 1.0));
-                    entries.push((row, slack));
-                    base.push(1.0);
-                    entries.push((row, slack + 1));
-                    base.push(-1.0);
-                    slack += 2;
-                }
-                ConRows::Ineq { lower, upper } => {
-                    if let Some(r) = lower {
-                        rows_of[i].push((r, -1.0));
-                        entries.push((r, slack));
-                        base.push(-1.0);
-                        slack += 1;
-                    }
-                    if let Some(r) = upper {
-                        rows_of[i].push((r, 1.0));
-                        entries.push((r, slack));
-                        base.push(-1.0);
-                        slack += 1;
-                    }
-                }
-            }
-        }
-        debug_assert_eq!(slack, nz);
-        for s in 0..n_slack {
-            entries.push((slack_row0 + s, nf + s));
-            base.push(-1.0);
-        }
-        for q in 0..nf {
-            entries.push((bound_row0 + 2 * q, q));
-            base.push(1.0);
-            entries.push((bound_row0 + 2 * q + 1, q));
-            base.push(-1.0);
-        }
-        let mut r = soc_row0;
-        for s in socs {
-            r += 1; // head row: constant
-            for (l, &v) in s.vars.iter().enumerate() {
-                if let Some(q) = free_of[v] {
-                    entries.push((r, q));
-                    base.push(-s.factor[l]);
-                }
-                r += 1;
-            }
-        }
-        for (k, &(ri, cj)) in jac_structure.iter().enumerate() {
-            if let Some(q) = free_of[cj] {
-                for &(row, sign) in &rows_of[ri] {
-                    jac_src.push((entries.len(), k, sign));
-                    entries.push((row, q));
-                    base.push(0.0);
-                }
-            }
-        }
-        let (a_pattern, pos) = csc_pattern(m_rows, nz, &entries);
-        let mut a_base = vec![0.0; a_pattern.nzval.len()];
-        for (e, &p) in pos.iter().enumerate() {
-            a_base[p] += base[e];
-        }
-        let jac_map = jac_src.iter().map(|&(e, k, s)| (k, pos[e], s)).collect();
-
-        // P pattern (upper triangle): the diagonal of the free variables plus block entries.
-        let mut pent: Vec<(usize, usize)> = (0..nf).map(|q| (q, q)).collect();
-        let mut block_src: Vec<Vec<Option<usize>>> = Vec::with_capacity(hess_blocks.len());
-        for vars in hess_blocks {
-            let k = vars.len();
-            let mut src = vec![None; k * k];
-            for a in 0..k {
-                for bb in 0..k {
-                    if let (Some(qa), Some(qb)) = (free_of[vars[a]], free_of[vars[bb]]) {
-                        if qa <= qb {
-                            src[a * k + bb] = Some(pent.len());
-                            pent.push((qa, qb));
-                        }
-                    }
-                }
-            }
-            block_src.push(src);
-        }
-        let (p_pattern, ppos) = csc_pattern(nz, nz, &pent);
-        let p_diag_pos = ppos[..nf].to_vec();
-        let block_pos = block_src
-            .into_iter()
-            .map(|src| src.into_iter().map(|o| o.map(|e| ppos[e])).collect())
-            .collect();
-
-        let mut cones = Vec::new();
-        if n_eq > 0 {
-            cones.push(SupportedConeT::ZeroConeT(n_eq));
-        }
-        if soc_row0 > n_eq {
-            cones.push(SupportedConeT::NonnegativeConeT(soc_row0 - n_eq));
-        }
-        for s in socs {
-            cones.push(SupportedConeT::SecondOrderConeT(s.vars.len() + 1));
-        }
-        let settings = DefaultSettingsBuilder::default()
-            .verbose(false)
-            .presolve_enable(false)
-            .input_sparse_dropzeros(false)
-            .max_iter(qp_max_iterations)
-            .tol_gap_abs(qp_tolerance)
-            .tol_gap_rel(qp_tolerance)
-            .tol_feas(qp_tolerance)
-            .iterative_refinement_enable(qp_iterative_refinement)
-            .build()
-            .unwrap_or_default();
+        let (con_rows, lay) = constraint_rows(cl, cu, nf, socs);
+        let (a_pattern, a_base, jac_map) =
+            a_structure(&lay, &con_rows, &free_of, jac_structure, socs);
+        let (p_pattern, p_diag_pos, block_pos) = p_structure(nf, lay.nz, &free_of, hess_blocks);
+        let cones = cones(&lay, socs);
+        let settings = clarabel_settings(qp_max_iterations, qp_tolerance, qp_iterative_refinement);
 
         let p_nnz = p_pattern.nzval.len();
         let a_nnz = a_pattern.nzval.len();
@@ -313,11 +408,11 @@ impl Subproblem {
             free,
             free_of,
             nf,
-            m_rows,
+            m_rows: lay.m_rows,
             con_rows,
-            n_eq_rows: n_eq,
-            bound_row0,
-            soc_row0,
+            n_eq_rows: lay.n_eq,
+            bound_row0: lay.bound_row0,
+            soc_row0: lay.soc_row0,
             socs: socs.to_vec(),
             cones,
             p_pattern,
@@ -328,8 +423,8 @@ impl Subproblem {
             jac_map,
             p_vals: vec![0.0; p_nnz],
             a_vals: vec![0.0; a_nnz],
-            q: vec![0.0; nz],
-            b: vec![0.0; m_rows],
+            q: vec![0.0; lay.nz],
+            b: vec![0.0; lay.m_rows],
             solver: None,
             settings,
         }

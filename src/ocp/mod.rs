@@ -1,19 +1,23 @@
 //! Multi-phase optimal control by Hermite–Simpson direct collocation (separated form), solved
-//! by the SQP of [`crate::nlp`].
+//! by the SQP or the interior-point method of [`crate::nlp`] ([`solve`]).
 //!
 //! - [`problem`]: the problem description ([`Ocp`], [`Phase`], the [`PhaseDynamics`] and
 //!   [`EventFunction`] traits, [`Scaling`]).
 //! - [`transcription`]: the sparse NLP ([`Transcription`]).
 //! - [`guess`], [`solution`]: first guesses, solutions and their interpolant.
-//! - [`examples`]: self-contained reference problems (bench and validation).
-//! - [`bench`]: the solver benchmark.
+//! - [`variants`]: variants of a problem (the minimum initial value for a given final value).
+//!
+//! The self-contained reference problems of the validation tests and the solver benchmark
+//! are test fixtures (tests/fixtures/ocp_examples.rs; the benchmark is
+//! `cargo bench --bench solver`), outside the library.
 //!
 //! Core types know nothing of rockets. A phase of zero duration is allowed (duration ≥ 0);
 //! its controls are then undetermined, which the control regulariser
 //! ([`Phase::control_smoothing`]) and the solver's trust region keep well posed.
 
-pub mod bench;
-pub mod examples;
+#[cfg(test)]
+#[path = "../../tests/fixtures/ocp_examples.rs"]
+mod examples;
 pub mod guess;
 pub mod problem;
 pub mod solution;

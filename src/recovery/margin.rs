@@ -6,8 +6,8 @@ use crate::nlp::Status;
 
 use super::assess::assess;
 use super::options::RecoveryOptions;
-use super::restarts::solve_with_restarts;
 use super::problem::RecoveryProblem;
+use super::restarts::solve_with_restarts;
 use super::solution::RecoverySolution;
 
 /// The feasibility margin on the infeasible side (SPEC §3): minimise the MECO mass m₀ ≥ m_MECO

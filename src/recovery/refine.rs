@@ -61,8 +61,8 @@ use crate::verify::{verify_solution, SegmentVerification, Verification};
 
 use super::assess::{assess, Assessment};
 use super::options::RecoveryOptions;
-use super::restarts::solve_with_restarts;
 use super::problem::RecoveryProblem;
+use super::restarts::solve_with_restarts;
 use super::solution::Attempt;
 
 /// The initial barrier parameter of a refinement pass's first fallback (measured on RTLS

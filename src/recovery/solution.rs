@@ -9,8 +9,8 @@ use crate::nlp::Status;
 use crate::ocp::OcpSolution;
 
 use super::assess::{PeakLoads, TouchdownReport};
-use super::phase::RecoveryPhase;
 pub use super::options::Structure;
+use super::phase::RecoveryPhase;
 
 /// Errors of the recovery problems (malformed input; numerical outcomes are statuses).
 #[derive(Debug, thiserror::Error)]

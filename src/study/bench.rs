@@ -22,9 +22,9 @@ use rayon::prelude::*;
 use crate::config::{Config, Strategy};
 use crate::meco::MecoInputs;
 
-use crate::batch::design::Sample;
 use super::record::{DrlTag, RtlsTag, SolveProfile, SolveRecord};
 use super::solve::StudySolver;
+use crate::batch::design::Sample;
 use crate::batch::{SampleSolver, WarmTree};
 
 /// The strategy's domain box (seed 001 Tables 2–3): velocity, m/s; FPA, deg; downrange

@@ -20,11 +20,11 @@ use crate::batch::{final_records, run_batch, BatchOptions, BatchSummary};
 use crate::config::{Config, Strategy};
 use crate::surrogate::{RbfParams, Surrogate};
 
-use crate::batch::design::StudyDesign;
-use crate::table::write_atomic;
 use super::fit::{fit_study, FitReport};
 use super::record::{DrlTag, RtlsTag, SolveRecord, Tagged};
 use super::solve::StudySolver;
+use crate::batch::design::StudyDesign;
+use crate::table::write_atomic;
 
 /// File name of the effective configuration in a study folder.
 pub const CONFIG_FILE: &str = "config.toml";
@@ -61,6 +61,37 @@ pub fn solve_config_text(cfg: &Config, strategy: Strategy) -> String {
     c.to_toml_string()
 }
 
+/// The contents of the model files a configuration names (the trimmed aerodynamic table of
+/// `[vehicle.aero] trimmed_table`, when set), for the study fingerprint: a table edited in
+/// place changes the study.
+pub fn model_files(cfg: &Config) -> anyhow::Result<Vec<Vec<u8>>> {
+    use anyhow::Context;
+    let table = &cfg.vehicle.aero.trimmed_table;
+    if table.is_empty() {
+        return Ok(Vec::new());
+    }
+    let bytes = std::fs::read(table)
+        .with_context(|| format!("[vehicle.aero] trimmed_table = {table:?}: cannot read"))?;
+    Ok(vec![bytes])
+}
+
+/// The fingerprint of the study of `strategy` ([`crate::batch::study_fingerprint`]): the
+/// configuration text of [`solve_config_text`], the samples and the model files
+/// ([`model_files`]).
+pub fn study_fingerprint_of(
+    cfg: &Config,
+    strategy: Strategy,
+    samples: &[crate::batch::Sample],
+) -> anyhow::Result<String> {
+    let files = model_files(cfg)?;
+    let bytes: Vec<&[u8]> = files.iter().map(Vec::as_slice).collect();
+    Ok(crate::batch::study_fingerprint(
+        &solve_config_text(cfg, strategy),
+        samples,
+        &bytes,
+    ))
+}
+
 /// Run (or resume) the study of `strategy` in `dir`: write the design and the configuration,
 /// solve every pending sample, fit and save the surrogate.
 pub fn run_strategy(
@@ -76,7 +107,7 @@ pub fn run_strategy(
     let cpath = dir.join(CONFIG_FILE);
     write_atomic(&cpath, cfg.to_toml_string().as_bytes())
         .with_context(|| format!("{}: cannot write", cpath.display()))?;
-    let fp = crate::batch::study_fingerprint(&solve_config_text(cfg, strategy), &design.samples);
+    let fp = study_fingerprint_of(cfg, strategy, &design.samples)?;
     // the polishing pass (`solver.polish_neighbours`), when the caller did not set one
     let mut opts = opts.clone();
     if opts.polish_neighbours == 0 {

@@ -40,8 +40,8 @@ use crate::dynamics::RecoveryDynamics;
 use crate::meco::MecoInputs;
 use crate::recovery::{RecoveryOptions, RecoverySolution};
 
-use crate::batch::design::Sample;
 use super::record::{phase_names, SolveProfile, SolveRecord, StrategyTag, Tagged};
+use crate::batch::design::Sample;
 
 /// Ranges of the guidance-law parameters the multistart varies: entry-burn start altitude, m
 /// (RTLS: where the free attitude takes over from the base-first ballistic arc, the entry

@@ -250,4 +250,3 @@ pub(crate) fn factorise_with_nugget(
         params.max_nugget
     ))
 }
-

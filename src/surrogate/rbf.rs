@@ -13,8 +13,8 @@
 //!   private `kernel` module (branch-free polynomial `exp`, relative error ≲ 2e-15); no
 //!   allocation per point ([`Evaluator`], [`RbfModel::predict_batch`]).
 
-use super::kernel::{self, gaussian_kernel, SimdLevel};
 use super::factor::{factorise_with_nugget, Prepared};
+use super::kernel::{self, gaussian_kernel, SimdLevel};
 use super::spec::{
     check_points, check_values, FitInfo, InputAxis, ModelSpec, Normalisation, OutputInfo,
     PolynomialTail, RbfParams, Shape, ShapeSelection,

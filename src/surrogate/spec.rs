@@ -422,4 +422,3 @@ pub(crate) fn check_values(values: &[f64], n: usize, what: &'static str) -> Resu
     }
     Ok(())
 }
-

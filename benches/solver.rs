@@ -1,39 +1,48 @@
-//! Benchmark of the solver on the reference problems (exposed by the binary as
-//! `mecomap bench solver`): wall time, iterations and time per subproblem.
+//! Benchmark of the SQP solver on the reference problems (`cargo bench --bench solver`): the
+//! Hock–Schittkowski problems and the reference optimal control problems of tests/fixtures/,
+//! each solved three times (the cold 3-D landing once); the table gives the best wall time of
+//! each with its status, iterations, subproblems, time per subproblem, evaluation time and
+//! objective value.
 
 use std::time::Instant;
 
-use crate::nlp::{hs, SqpSettings, SqpSolver, Status};
+use mecomap::nlp::{Nlp, SqpSettings, SqpSolver, Status};
+use mecomap::ocp::{self, Transcription};
 
-use super::examples::{brachistochrone, landing_3d_four_phase, VerticalLanding};
-use super::transcription::Transcription;
-use crate::nlp::Nlp;
+#[path = "../tests/fixtures/hs.rs"]
+mod hs;
+#[path = "../tests/fixtures/ocp_examples.rs"]
+mod ocp_examples;
+
+use ocp_examples::{brachistochrone, landing_3d_four_phase, VerticalLanding};
 
 /// One benchmark result (times are the best of the repeats).
 #[derive(Debug, Clone, PartialEq)]
-pub struct BenchRecord {
+struct BenchRecord {
     /// Problem name.
-    pub name: String,
+    name: String,
     /// NLP variables.
-    pub variables: usize,
+    variables: usize,
     /// NLP constraints.
-    pub constraints: usize,
+    constraints: usize,
     /// Final status.
-    pub status: Status,
+    status: Status,
     /// SQP iterations.
-    pub iterations: usize,
+    iterations: usize,
     /// Subproblems solved.
-    pub subproblems: usize,
+    subproblems: usize,
     /// Objective value (scaled NLP objective).
-    pub objective: f64,
+    objective: f64,
     /// Wall time of the solve, s.
-    pub time_s: f64,
+    time_s: f64,
     /// Time in clarabel per subproblem, s.
-    pub time_per_subproblem_s: f64,
+    time_per_subproblem_s: f64,
     /// Time in problem evaluations, s.
-    pub time_eval_s: f64,
+    time_eval_s: f64,
 }
 
+/// Solves the problem built by `make` `repeats` times with the default SQP settings and
+/// returns the record of the fastest solve.
 fn run<P: Nlp>(name: &str, mut make: impl FnMut() -> (P, Vec<f64>), repeats: usize) -> BenchRecord {
     let mut best: Option<BenchRecord> = None;
     for _ in 0..repeats.max(1) {
@@ -74,8 +83,15 @@ fn run<P: Nlp>(name: &str, mut make: impl FnMut() -> (P, Vec<f64>), repeats: usi
     best.expect("at least one repeat")
 }
 
+/// The transcription of `ocp` and its initial point from `guess`.
+fn transcribed<'a>(ocp: &'a ocp::Ocp, guess: &ocp::OcpGuess) -> (Transcription<'a>, Vec<f64>) {
+    let tr = Transcription::new(ocp).expect("valid problem");
+    let x0 = tr.initial_point(guess).expect("valid guess");
+    (tr, x0)
+}
+
 /// Runs every reference problem `repeats` times and returns the best time of each.
-pub fn bench_solver(repeats: usize) -> Vec<BenchRecord> {
+fn bench_solver(repeats: usize) -> Vec<BenchRecord> {
     let mut out = Vec::new();
     for p in hs::reference_problems() {
         let name = p.name;
@@ -86,22 +102,14 @@ pub fn bench_solver(repeats: usize) -> Vec<BenchRecord> {
         let (ocp, guess) = vl.two_phase(segs);
         out.push(run(
             &format!("vertical_landing_2ph_{segs}seg"),
-            || {
-                let tr = Transcription::new(&ocp).expect("valid problem");
-                let x0 = tr.initial_point(&guess).expect("valid guess");
-                (tr, x0)
-            },
+            || transcribed(&ocp, &guess),
             repeats,
         ));
     }
     let (ocp, guess) = vl.three_phase(10);
     out.push(run(
         "vertical_landing_3ph_vanishing_10seg",
-        || {
-            let tr = Transcription::new(&ocp).expect("valid problem");
-            let x0 = tr.initial_point(&guess).expect("valid guess");
-            (tr, x0)
-        },
+        || transcribed(&ocp, &guess),
         repeats,
     ));
     // rocket-sized: 4 phases, 7 states, 4 controls, 8 segments per phase; cold from a
@@ -110,11 +118,7 @@ pub fn bench_solver(repeats: usize) -> Vec<BenchRecord> {
     let (ocp, guess) = landing_3d_four_phase(&[8, 8, 8, 8]);
     out.push(run(
         "landing_3d_4ph_8seg_cold",
-        || {
-            let tr = Transcription::new(&ocp).expect("valid problem");
-            let x0 = tr.initial_point(&guess).expect("valid guess");
-            (tr, x0)
-        },
+        || transcribed(&ocp, &guess),
         1,
     ));
     let mut neighbour = ocp.clone();
@@ -122,40 +126,32 @@ pub fn bench_solver(repeats: usize) -> Vec<BenchRecord> {
     neighbour.phases[0].initial_state_upper[0] -= 200.0;
     neighbour.phases[0].initial_state_lower[5] += 10.0;
     neighbour.phases[0].initial_state_upper[5] += 10.0;
-    if let Ok(sol) = super::solve(&neighbour, &guess, &SqpSettings::default()) {
+    if let Ok(sol) = ocp::solve(&neighbour, &guess, &SqpSettings::default()) {
         let warm = sol.to_guess();
         out.push(run(
             "landing_3d_4ph_8seg_warm",
-            || {
-                let tr = Transcription::new(&ocp).expect("valid problem");
-                let x0 = tr.initial_point(&warm).expect("valid guess");
-                (tr, x0)
-            },
+            || transcribed(&ocp, &warm),
             repeats,
         ));
     }
     let (ocp, guess) = brachistochrone(2.0, 1.0, 9.81, 20);
     out.push(run(
         "brachistochrone_20seg",
-        || {
-            let tr = Transcription::new(&ocp).expect("valid problem");
-            let x0 = tr.initial_point(&guess).expect("valid guess");
-            (tr, x0)
-        },
+        || transcribed(&ocp, &guess),
         repeats,
     ));
     out
 }
 
 /// Formats the records as a table.
-pub fn format_table(records: &[BenchRecord]) -> String {
+fn format_table(records: &[BenchRecord]) -> String {
     let mut s = format!(
-        "{:<40} {:>6} {:>6} {:>18} {:>5} {:>5} {:>10} {:>12} {:>10}\n",
-        "problem", "n", "m", "status", "iter", "QPs", "time ms", "ms/QP", "eval ms"
+        "{:<40} {:>6} {:>6} {:>18} {:>5} {:>5} {:>10} {:>12} {:>10} {:>17}\n",
+        "problem", "n", "m", "status", "iter", "QPs", "time ms", "ms/QP", "eval ms", "objective"
     );
     for r in records {
         s += &format!(
-            "{:<40} {:>6} {:>6} {:>18} {:>5} {:>5} {:>10.2} {:>12.3} {:>10.2}\n",
+            "{:<40} {:>6} {:>6} {:>18} {:>5} {:>5} {:>10.2} {:>12.3} {:>10.2} {:>17.10e}\n",
             r.name,
             r.variables,
             r.constraints,
@@ -164,8 +160,15 @@ pub fn format_table(records: &[BenchRecord]) -> String {
             r.subproblems,
             r.time_s * 1e3,
             r.time_per_subproblem_s * 1e3,
-            r.time_eval_s * 1e3
+            r.time_eval_s * 1e3,
+            r.objective
         );
     }
     s
+}
+
+fn main() {
+    let records = bench_solver(3);
+    println!("solver (reference problems, best of 3):");
+    print!("{}", format_table(&records));
 }
