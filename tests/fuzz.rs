@@ -189,9 +189,9 @@ fn random_meco(rng: &mut ChaCha8Rng, id: usize, strategy: Strategy) -> Sample {
 /// 20 random MECO solves (10 per strategy) on small meshes through the study's batch: every
 /// sample gets a journal record with a status and, when it is not optimal, a reason; none is
 /// a panic, and none hangs. The wall-clock budget is cooperative: the NLP iterations observe
-/// it, the first guess and the re-propagation do not, so an attempt may return after its
-/// budget (then recorded `time_budget`); the bound asserted here, 3 × budget + 30 s, catches a
-/// hang, and the test prints the slowest attempt.
+/// it, the stages between the NLP solves (first guesses, re-propagation) are not interrupted,
+/// so an attempt may return after its budget (then recorded `time_budget`); the bound asserted
+/// here, 3 × budget + 30 s, catches a hang, and the test prints the slowest attempt.
 #[test]
 fn random_meco_solves_end_with_a_recorded_status() {
     let mut cfg = Config::default();

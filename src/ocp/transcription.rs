@@ -1195,6 +1195,30 @@ impl<'a> Transcription<'a> {
     }
 }
 
+/// Evaluates `f` at the point (`xs`, `us`) with variable `q` of the concatenated (x, u) moved
+/// by `step`, and moves it back.
+fn perturbed<T>(
+    xs: &mut [f64],
+    us: &mut [f64],
+    q: usize,
+    step: f64,
+    f: impl FnOnce(&[f64], &[f64]) -> T,
+) -> T {
+    let nx = xs.len();
+    if q < nx {
+        xs[q] += step;
+    } else {
+        us[q - nx] += step;
+    }
+    let r = f(xs, us);
+    if q < nx {
+        xs[q] -= step;
+    } else {
+        us[q - nx] -= step;
+    }
+    r
+}
+
 /// The physical-unit sizes and variable scales of one phase, and the gradient of the weighted
 /// dynamics and path functions at one point in the scaled variables (x, u).
 struct PointGradient<'s> {
@@ -1206,7 +1230,18 @@ struct PointGradient<'s> {
     sc: &'s [f64],
 }
 
-impl PointGradient<'_> {
+impl<'s> PointGradient<'s> {
+    /// The gradient of phase layout `l`'s points with its variable scales `sc`.
+    fn new(l: &PhaseLayout, sc: &'s [f64]) -> Self {
+        PointGradient {
+            nx: l.nx,
+            nu: l.nu,
+            np: l.np,
+            nv: l.nv,
+            sc,
+        }
+    }
+
     /// `gf = ∇(wᵀ f)` and `gc = ∇(μᵀ c)` in the scaled (x, u) of one point, from the Jacobians
     /// `f_jac = (∂f/∂x, ∂f/∂u)` and `c_jac = (∂c/∂x, ∂c/∂u)` (row-major).
     fn of(
@@ -1275,13 +1310,7 @@ impl Transcription<'_> {
         let t = self.duration(p, x);
         let st = ph.duration_scaling.scale;
         let sc = self.variable_scales(p);
-        let grad = PointGradient {
-            nx,
-            nu,
-            np,
-            nv,
-            sc: &sc,
-        };
+        let grad = PointGradient::new(l, &sc);
         // weights of f at each point: Lagrangian term T·Σ_i w_i f_i(x_j, u_j)
         let mut w = vec![0.0; l.npts * nx];
         for (k, &sig) in l.sigma.iter().enumerate() {
@@ -1334,21 +1363,9 @@ impl Transcription<'_> {
             self.phys_state(p, x, j, &mut xs);
             self.phys_control(p, x, j, &mut us);
             for q in 0..nv {
-                let step = delta * sc[q];
-                if q < nx {
-                    xs[q] += step;
-                } else {
-                    us[q - nx] += step;
-                }
-                let r = self.eval_point(
-                    p, &xs, &us, &mut f, &mut a, &mut b, &mut c, &mut ca, &mut cb,
-                );
-                if q < nx {
-                    xs[q] -= step;
-                } else {
-                    us[q - nx] -= step;
-                }
-                r?;
+                perturbed(&mut xs, &mut us, q, delta * sc[q], |xs, us| {
+                    self.eval_point(p, xs, us, &mut f, &mut a, &mut b, &mut c, &mut ca, &mut cb)
+                })?;
                 grad.of((&a, &b), (&ca, &cb), wj, mj, (&mut gf1, &mut gc1));
                 for r2 in 0..nv {
                     blk[q * k + r2] = (t * (gf1[r2] - gf0[r2]) + (gc1[r2] - gc0[r2])) / delta;
@@ -1375,13 +1392,7 @@ impl Transcription<'_> {
         let ph = &self.ocp.phases[p];
         let (nx, nu, np, nv) = (l.nx, l.nu, l.np, l.nv);
         let sc = self.variable_scales(p);
-        let grad = PointGradient {
-            nx,
-            nu,
-            np,
-            nv,
-            sc: &sc,
-        };
+        let grad = PointGradient::new(l, &sc);
         let mut xs = vec![0.0; nx];
         let mut us = vec![0.0; nu];
         // the dynamics carry no weight at an interior path point: zero Jacobians and weights
@@ -1416,19 +1427,9 @@ impl Transcription<'_> {
             );
             self.interpolated_point(p, x, *seg, wq, &mut xs, &mut us);
             for q in 0..nv {
-                let step = delta * sc[q];
-                if q < nx {
-                    xs[q] += step;
-                } else {
-                    us[q - nx] += step;
-                }
-                let r = self.eval_path(p, &xs, &us, &mut c, &mut ca, &mut cb);
-                if q < nx {
-                    xs[q] -= step;
-                } else {
-                    us[q - nx] -= step;
-                }
-                r?;
+                perturbed(&mut xs, &mut us, q, delta * sc[q], |xs, us| {
+                    self.eval_path(p, xs, us, &mut c, &mut ca, &mut cb)
+                })?;
                 grad.of((&a, &b), (&ca, &cb), &zero_w, &mq, (&mut gf1, &mut gc1));
                 for r2 in 0..nv {
                     hq[q * nv + r2] = (gc1[r2] - gc0[r2]) / delta;
