@@ -423,6 +423,46 @@ fn folder_of_another_study_or_shard_is_refused() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Issue #20: a byte flipped in the middle of the journal: the line is reported with its
+/// number and skipped, left in the file as it is, the good lines are kept, and only the sample
+/// whose line was lost is solved again.
+#[test]
+fn corrupt_journal_line_is_reported_and_skipped() {
+    let dir = tmp("corrupt-line");
+    let list = samples(6);
+    let solver = Fake::default();
+    run_batch(&dir, "fp", &list, &solver, &opts(1)).unwrap();
+    let path = dir.join("journal.jsonl");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    assert_eq!(lines.len(), 6);
+    let lost: serde_json::Value = serde_json::from_str(&lines[2]).unwrap();
+    let lost_id = lost["id"].as_u64().unwrap() as usize;
+    // flip one byte in the middle of line 3: a colon becomes a letter
+    let k = lines[2].find(':').unwrap();
+    lines[2].replace_range(k..k + 1, "x");
+    let corrupted = lines.join("\n") + "\n";
+    std::fs::write(&path, &corrupted).unwrap();
+
+    let s = run_batch(&dir, "fp", &list, &solver, &opts(1)).unwrap();
+    assert_eq!(s.corrupt_lines, vec![3], "{s}");
+    assert!(
+        s.to_string().contains("corrupt journal line 3 skipped"),
+        "{s}"
+    );
+    assert_eq!(s.attempts, 1, "only the lost sample is solved again: {s}");
+    assert_eq!(solver.seen.lock().unwrap().last().copied(), Some(lost_id));
+    assert_eq!(s.succeeded, 6, "{s}");
+    let after = std::fs::read_to_string(&path).unwrap();
+    assert!(
+        after.starts_with(&corrupted),
+        "the file keeps every line as it was"
+    );
+    assert_eq!(after.lines().count(), 7);
+    assert_eq!(csv(&dir).lines().count(), 7, "a header and six rows");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Issue #20: a folder made by another version of the program is refused with one line naming
 /// both versions; with `resume_other_version` (`run --resume-anyway`) its journal is kept aside
 /// under the old version's name and every sample is solved again, so the two versions'

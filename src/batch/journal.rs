@@ -5,7 +5,10 @@
 //! line, written with a single `write_all` to a file opened in append mode, flushed and
 //! `sync_data`-ed before the attempt counts as done. A crash can therefore leave at most one
 //! torn (incomplete) last line; on load it is dropped, reported, and cut off the file before
-//! anything is appended. A malformed line elsewhere is corruption and refused. The journal is
+//! anything is appended. A malformed line elsewhere (a flipped byte, an edit) is corruption:
+//! it is skipped and reported with its line number, the good lines are kept, and the line is
+//! left in the file as it is (nothing is deleted); its sample, when no other line records it,
+//! is solved again. The journal is
 //! locked (`File::try_lock`, advisory, released when the process dies) so two processes cannot
 //! run in one folder.
 //!
@@ -133,6 +136,8 @@ pub(crate) struct Loaded<R> {
     pub entries: Vec<JournalEntry<R>>,
     /// Torn last lines dropped (0 or 1).
     pub torn_lines: usize,
+    /// Complete lines that are not a valid entry (corruption), 1-based; skipped.
+    pub corrupt_lines: Vec<usize>,
 }
 
 /// Parse journal bytes. Returns the entries, whether the tail was torn, and the length of the
@@ -140,6 +145,7 @@ pub(crate) struct Loaded<R> {
 fn parse<R: BatchRecord>(path: &Path, bytes: &[u8]) -> Result<(Loaded<R>, u64, bool)> {
     let mut entries = Vec::new();
     let mut torn_lines = 0;
+    let mut corrupt_lines = Vec::new();
     let mut good_len = 0u64;
     let mut needs_newline = false;
     let mut start = 0usize;
@@ -158,14 +164,8 @@ fn parse<R: BatchRecord>(path: &Path, bytes: &[u8]) -> Result<(Loaded<R>, u64, b
                     entries.push(e);
                     needs_newline = !complete;
                 }
-                Err(source) => {
-                    if complete {
-                        return Err(BatchError::Corrupt {
-                            path: path.to_path_buf(),
-                            line: line_no,
-                            source,
-                        });
-                    }
+                Err(_) if complete => corrupt_lines.push(line_no),
+                Err(_) => {
                     torn_lines += 1;
                     break;
                 }
@@ -180,6 +180,7 @@ fn parse<R: BatchRecord>(path: &Path, bytes: &[u8]) -> Result<(Loaded<R>, u64, b
         Loaded {
             entries,
             torn_lines,
+            corrupt_lines,
         },
         good_len,
         needs_newline,
@@ -502,7 +503,7 @@ mod tests {
     }
 
     #[test]
-    fn torn_tail_dropped_and_middle_corruption_refused() {
+    fn torn_tail_dropped_and_middle_corruption_skipped() {
         let p = Path::new("j");
         let full = line(0, 0, true) + &line(1, 0, false);
         let torn = full.clone() + &line(2, 0, true)[..10];
@@ -516,12 +517,15 @@ mod tests {
         let (l, good, nl) = parse::<R>(p, no_nl.as_bytes()).unwrap();
         assert_eq!((l.entries.len(), l.torn_lines, nl), (3, 0, true));
         assert_eq!(good as usize, no_nl.len());
-        // Garbage in the middle is corruption.
+        // Garbage in the middle is corruption: skipped and reported, the good lines kept.
         let bad = line(0, 0, true) + "{not json\n" + &line(1, 0, true);
-        match parse::<R>(p, bad.as_bytes()) {
-            Err(BatchError::Corrupt { line, .. }) => assert_eq!(line, 2),
-            other => panic!("expected Corrupt, got {other:?}"),
-        }
+        let (l, good, _) = parse::<R>(p, bad.as_bytes()).unwrap();
+        assert_eq!(l.corrupt_lines, vec![2]);
+        assert_eq!(
+            l.entries.iter().map(|e| e.id).collect::<Vec<_>>(),
+            vec![0, 1]
+        );
+        assert_eq!(good as usize, bad.len(), "nothing cut off");
     }
 
     #[test]

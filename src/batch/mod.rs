@@ -273,7 +273,7 @@ pub enum BatchError {
         /// Cause.
         source: std::io::Error,
     },
-    /// A journal line (not the last) or a metadata file is not valid JSON.
+    /// A metadata file (`study.json`) is not valid JSON.
     #[error("{path}, line {line}: invalid JSON ({source}); the file is corrupt")]
     Corrupt {
         /// File.

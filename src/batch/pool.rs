@@ -45,6 +45,8 @@ pub struct BatchSummary {
     pub over_budget: usize,
     /// Torn journal lines dropped on load (a crash mid-write).
     pub torn_lines: usize,
+    /// Corrupt journal lines skipped on load (1-based line numbers; left in the file).
+    pub corrupt_lines: Vec<usize>,
     /// Journal entries repeating an (id, round) pair (the best one is kept).
     pub duplicate_entries: usize,
     /// Journal entries with an id outside the sample list (ignored).
@@ -166,6 +168,16 @@ impl std::fmt::Display for BatchSummary {
         }
         if self.torn_lines > 0 {
             write!(f, ", {} torn journal line dropped", self.torn_lines)?;
+        }
+        if !self.corrupt_lines.is_empty() {
+            let lines: Vec<String> = self.corrupt_lines.iter().map(|l| l.to_string()).collect();
+            write!(
+                f,
+                ", corrupt journal line{} {} skipped (left in the file; their samples solved \
+                 again)",
+                if lines.len() == 1 { "" } else { "s" },
+                lines.join(", ")
+            )?;
         }
         if self.interrupted {
             write!(f, ", interrupted")?;
@@ -642,6 +654,7 @@ pub fn run_batch<S: SampleSolver>(
     let mut entries = loaded.entries;
     let mut summary = BatchSummary {
         torn_lines: loaded.torn_lines,
+        corrupt_lines: loaded.corrupt_lines,
         unknown_ids: entries.iter().filter(|e| e.id >= samples.len()).count(),
         ..Default::default()
     };

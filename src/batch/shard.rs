@@ -92,6 +92,8 @@ pub struct MergeSummary {
     pub duplicate_entries: usize,
     /// Torn journal lines dropped.
     pub torn_lines: usize,
+    /// Corrupt journal lines skipped (left in their folders).
+    pub corrupt_lines: usize,
 }
 
 /// Merge the study folders `dirs` (shards of one study, same fingerprint) into `out`: its
@@ -160,6 +162,7 @@ pub fn merge<R: BatchRecord>(dirs: &[PathBuf], out: &Path) -> Result<MergeSummar
     for d in &sources {
         let l = read_journal::<R>(d)?;
         summary.torn_lines += l.torn_lines;
+        summary.corrupt_lines += l.corrupt_lines.len();
         entries.extend(l.entries.into_iter().filter(|e| e.id < meta.samples));
     }
     let (best, duplicates) = best_entries(&entries);
