@@ -140,9 +140,9 @@ pub(crate) struct Loaded<R> {
     pub corrupt_lines: Vec<usize>,
 }
 
-/// Parse journal bytes. Returns the entries, whether the tail was torn, and the length of the
-/// valid prefix (to truncate to) plus whether a final newline must be added.
-fn parse<R: BatchRecord>(path: &Path, bytes: &[u8]) -> Result<(Loaded<R>, u64, bool)> {
+/// Parse journal bytes. Returns the entries with the torn and corrupt lines, the length of the
+/// valid prefix (to truncate a torn tail to) and whether a final newline must be added.
+fn parse<R: BatchRecord>(bytes: &[u8]) -> (Loaded<R>, u64, bool) {
     let mut entries = Vec::new();
     let mut torn_lines = 0;
     let mut corrupt_lines = Vec::new();
@@ -176,7 +176,7 @@ fn parse<R: BatchRecord>(path: &Path, bytes: &[u8]) -> Result<(Loaded<R>, u64, b
         }
         start = end + 1;
     }
-    Ok((
+    (
         Loaded {
             entries,
             torn_lines,
@@ -184,7 +184,7 @@ fn parse<R: BatchRecord>(path: &Path, bytes: &[u8]) -> Result<(Loaded<R>, u64, b
         },
         good_len,
         needs_newline,
-    ))
+    )
 }
 
 /// Read a journal without opening it for writing (for merge); a missing file is empty.
@@ -195,7 +195,7 @@ pub(crate) fn read_journal<R: BatchRecord>(dir: &Path) -> Result<Loaded<R>> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
         Err(e) => return Err(io_err(&path)(e)),
     };
-    Ok(parse(&path, &bytes)?.0)
+    Ok(parse(&bytes).0)
 }
 
 /// The journal opened for appending (locked).
@@ -256,7 +256,7 @@ impl Journal {
         }
         sync_dir(dir);
         let bytes = std::fs::read(&path).map_err(io_err(&path))?;
-        let (loaded, good_len, needs_newline) = parse::<R>(&path, &bytes)?;
+        let (loaded, good_len, needs_newline) = parse::<R>(&bytes);
         if good_len < bytes.len() as u64 {
             file.set_len(good_len).map_err(io_err(&path))?;
             file.sync_data().map_err(io_err(&path))?;
@@ -504,22 +504,21 @@ mod tests {
 
     #[test]
     fn torn_tail_dropped_and_middle_corruption_skipped() {
-        let p = Path::new("j");
         let full = line(0, 0, true) + &line(1, 0, false);
         let torn = full.clone() + &line(2, 0, true)[..10];
-        let (l, good, nl) = parse::<R>(p, torn.as_bytes()).unwrap();
+        let (l, good, nl) = parse::<R>(torn.as_bytes());
         assert_eq!(l.entries.len(), 2);
         assert_eq!(l.torn_lines, 1);
         assert_eq!(good as usize, full.len());
         assert!(!nl);
         // A complete last object without its newline is kept, the newline added.
         let no_nl = full.clone() + line(2, 0, true).trim_end();
-        let (l, good, nl) = parse::<R>(p, no_nl.as_bytes()).unwrap();
+        let (l, good, nl) = parse::<R>(no_nl.as_bytes());
         assert_eq!((l.entries.len(), l.torn_lines, nl), (3, 0, true));
         assert_eq!(good as usize, no_nl.len());
         // Garbage in the middle is corruption: skipped and reported, the good lines kept.
         let bad = line(0, 0, true) + "{not json\n" + &line(1, 0, true);
-        let (l, good, _) = parse::<R>(p, bad.as_bytes()).unwrap();
+        let (l, good, _) = parse::<R>(bad.as_bytes());
         assert_eq!(l.corrupt_lines, vec![2]);
         assert_eq!(
             l.entries.iter().map(|e| e.id).collect::<Vec<_>>(),
@@ -536,7 +535,7 @@ mod tests {
             + &line(4, 0, false)
             + &line(4, 1, false)
             + &line(4, 1, false);
-        let (l, _, _) = parse::<R>(Path::new("j"), text.as_bytes()).unwrap();
+        let (l, _, _) = parse::<R>(text.as_bytes());
         let (best, dup) = best_entries(&l.entries);
         assert_eq!(best[&3].round, 1);
         assert!(best[&3].record.ok);
@@ -560,7 +559,7 @@ mod tests {
     #[test]
     fn polish_entries_replace_only_when_better_in_any_order() {
         let text = line(1, 0, true) + &line(2, 0, false) + &line(3, 0, false);
-        let (mut l, _, _) = parse::<R>(Path::new("j"), text.as_bytes()).unwrap();
+        let (mut l, _, _) = parse::<R>(text.as_bytes());
         let mut extra = [
             polish_line(1, 2, false),
             polish_line(2, 3, false),
