@@ -318,3 +318,92 @@ fn run_into_a_folder_of_another_version_is_refused() {
     assert!(!out.join("drl/journal.jsonl").exists(), "nothing solved");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The one line of a command expected to fail on a corrupt input file: exit code 2, one line
+/// on stderr that names the file, no panic.
+fn fails_naming(args: &[&str], file: &std::path::Path, what: &str) {
+    let (code, _, err) = mecomap(args);
+    assert_eq!(code, 2, "{what}: {err}");
+    let line = err.trim();
+    assert_eq!(line.lines().count(), 1, "{what}: one line, got {line:?}");
+    assert!(!line.contains("panicked"), "{what}: {line}");
+    assert!(
+        line.contains(&file.display().to_string()),
+        "{what}: names the file: {line}"
+    );
+}
+
+/// Issue #20: files corrupted in the middle (not only truncated) — a Parquet table with bytes
+/// overwritten mid-file, an aerodynamic table with a garbled row, a surrogate file with a
+/// flipped byte — are each refused with one line naming the file.
+#[test]
+fn files_corrupted_mid_file_are_refused_naming_the_file() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("mecomap-midfile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+
+    let mut pq = std::fs::read(root.join("results/paper/rtls/solutions.parquet")).unwrap();
+    let mid = pq.len() / 2;
+    pq[mid - 32..mid + 32].fill(0xA5);
+    let pq_path = dir.join("solutions.parquet");
+    std::fs::write(&pq_path, &pq).unwrap();
+    let model = dir.join("model.json");
+    fails_naming(
+        &[
+            "fit",
+            "--samples",
+            pq_path.to_str().unwrap(),
+            "--inputs",
+            "velocity_m_s,fpa_deg,downrange_km",
+            "--output",
+            "landing_mass_kg",
+            "--out",
+            model.to_str().unwrap(),
+        ],
+        &pq_path,
+        "parquet",
+    );
+
+    let csv = std::fs::read_to_string(root.join("configs/aero/trimmed.csv")).unwrap();
+    let mut rows: Vec<String> = csv.lines().map(str::to_string).collect();
+    let k = rows.len() / 2;
+    rows[k] = rows[k].replacen(',', ",x", 2);
+    let aero = dir.join("trimmed.csv");
+    std::fs::write(&aero, rows.join("\n") + "\n").unwrap();
+    let cfg = dir.join("aero.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "[vehicle.aero]\ntrimmed_table = {:?}\n",
+            aero.display().to_string()
+        ),
+    )
+    .unwrap();
+    fails_naming(
+        &["propagate", "--config", cfg.to_str().unwrap()],
+        &aero,
+        "aero table",
+    );
+
+    let mut json = std::fs::read(root.join("results/paper/rtls/surrogate.json")).unwrap();
+    let mid = json.len() / 2;
+    let at = mid + json[mid..].iter().position(|b| b.is_ascii_digit()).unwrap();
+    json[at] = b'#';
+    let sur = dir.join("surrogate.json");
+    std::fs::write(&sur, &json).unwrap();
+    fails_naming(
+        &[
+            "query",
+            sur.to_str().unwrap(),
+            "--velocity",
+            "1700",
+            "--fpa",
+            "70",
+            "--downrange",
+            "35",
+        ],
+        &sur,
+        "surrogate",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
