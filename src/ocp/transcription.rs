@@ -1168,7 +1168,7 @@ impl<'a> Transcription<'a> {
         let mut j0 = vec![0.0; nout * nv];
         let mut j1 = vec![0.0; nout * nv];
         func.eval(&v, &mut o, &mut j0)?;
-        let delta = 1e-6;
+        let delta = HESSIAN_FD_STEP;
         for a in 0..nv {
             let v0 = v[a];
             v[a] = v0 + delta * el.scale[a];
@@ -1194,6 +1194,10 @@ impl<'a> Transcription<'a> {
         self.layout[p].npts
     }
 }
+
+/// Forward-difference step of the Hessian blocks (collocation points, interior path points,
+/// event functions), relative to each variable's scale.
+const HESSIAN_FD_STEP: f64 = 1e-6;
 
 /// Evaluates `f` at the point (`xs`, `us`) with variable `q` of the concatenated (x, u) moved
 /// by `step`, and moves it back.
@@ -1303,7 +1307,7 @@ impl Transcription<'_> {
         blocks: &mut [Vec<f64>],
         mut bi: usize,
     ) -> std::result::Result<usize, EvalError> {
-        let delta = 1e-6;
+        let delta = HESSIAN_FD_STEP;
         let l = &self.layout[p];
         let ph = &self.ocp.phases[p];
         let (nx, nu, np, nv) = (l.nx, l.nu, l.np, l.nv);
@@ -1387,7 +1391,7 @@ impl Transcription<'_> {
         blocks: &mut [Vec<f64>],
         mut bi: usize,
     ) -> std::result::Result<usize, EvalError> {
-        let delta = 1e-6;
+        let delta = HESSIAN_FD_STEP;
         let l = &self.layout[p];
         let ph = &self.ocp.phases[p];
         let (nx, nu, np, nv) = (l.nx, l.nu, l.np, l.nv);

@@ -255,28 +255,7 @@ pub fn strategy_findings(
     feasible_p.sort_by(|a, b| a.total_cmp(b));
     let feasible_fraction = feasible_p.len() as f64 / (n * n * n) as f64;
 
-    let cuts = match strategy {
-        Strategy::Rtls => &cfg.maps.rtls_downrange_km,
-        Strategy::Drl => &cfg.maps.drl_altitude_km,
-    };
-    let mut slices = Vec::new();
-    for &third in cuts {
-        let mut count = 0usize;
-        for &g in &grids[1] {
-            for &v in &grids[0] {
-                let pr = predict_study(surrogate, &[v, g, third]).map_err(|source| {
-                    ReportError::Surrogate {
-                        what: format!("findings slice at {third} km"),
-                        source,
-                    }
-                })?;
-                if pr.feasible && pr.in_domain {
-                    count += 1;
-                }
-            }
-        }
-        slices.push((third, count as f64 / (n * n) as f64));
-    }
+    let slices = slice_fractions(cfg, strategy, surrogate, &grids)?;
     let feasible_samples = records.iter().filter(|r| r.feasible).count();
     let feasible_without_entry_burn = records
         .iter()
@@ -306,6 +285,40 @@ pub fn strategy_findings(
         third_range_km: axes[2].hi - axes[2].lo,
         surrogate: SurrogateErrors::of(surrogate),
     })
+}
+
+/// The feasible fraction of the (velocity, FPA) plane of the surrogate at each map cut of the
+/// third input (`maps.rtls_downrange_km` or `maps.drl_altitude_km`), on the grids' nodes.
+fn slice_fractions(
+    cfg: &Config,
+    strategy: Strategy,
+    surrogate: &Surrogate,
+    grids: &[Vec<f64>],
+) -> Result<Vec<(f64, f64)>> {
+    let cuts = match strategy {
+        Strategy::Rtls => &cfg.maps.rtls_downrange_km,
+        Strategy::Drl => &cfg.maps.drl_altitude_km,
+    };
+    let nodes = (grids[0].len() * grids[1].len()) as f64;
+    let mut slices = Vec::new();
+    for &third in cuts {
+        let mut count = 0usize;
+        for &g in &grids[1] {
+            for &v in &grids[0] {
+                let pr = predict_study(surrogate, &[v, g, third]).map_err(|source| {
+                    ReportError::Surrogate {
+                        what: format!("findings slice at {third} km"),
+                        source,
+                    }
+                })?;
+                if pr.feasible && pr.in_domain {
+                    count += 1;
+                }
+            }
+        }
+        slices.push((third, count as f64 / nodes));
+    }
+    Ok(slices)
 }
 
 fn trend_claim(t: &Trend, increases: bool) -> (String, Verdict) {
