@@ -194,22 +194,17 @@ impl Table {
     /// Write Parquet atomically.
     pub fn write_parquet(&self, path: &Path) -> Result<()> {
         let mut df = self.to_frame(path)?;
-        let tmp = path.with_extension("parquet.tmp");
-        let io = |source| TableError::Io {
+        let mut bytes = Vec::new();
+        ParquetWriter::new(&mut bytes)
+            .finish(&mut df)
+            .map_err(|e| TableError::Parquet {
+                path: path.into(),
+                message: e.to_string(),
+            })?;
+        write_atomic(path, &bytes).map_err(|source| TableError::Io {
             path: path.into(),
             source,
-        };
-        {
-            let mut f = std::fs::File::create(&tmp).map_err(io)?;
-            ParquetWriter::new(&mut f)
-                .finish(&mut df)
-                .map_err(|e| TableError::Parquet {
-                    path: path.into(),
-                    message: e.to_string(),
-                })?;
-            f.sync_all().map_err(io)?;
-        }
-        std::fs::rename(&tmp, path).map_err(io)
+        })
     }
 
     /// Read a Parquet file (f64/f32 → F64 with nulls as NaN, integers → I64, booleans, text).
@@ -393,18 +388,23 @@ pub fn split_csv(line: &str) -> Vec<String> {
     out
 }
 
-/// Write a file atomically: a temporary file in the same folder, fsync, then rename.
+/// Write a file atomically: a temporary file in the same folder, fsync, then rename. On a
+/// failure (a full disk, a file-size limit, an unwritable folder) the temporary file is
+/// removed and `path` keeps its previous content.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let tmp = path.with_extension(format!(
         "{}.tmp",
         path.extension().and_then(|e| e.to_str()).unwrap_or("")
     ));
-    {
-        let mut f = std::fs::File::create(&tmp)?;
+    let written = std::fs::File::create(&tmp).and_then(|mut f| {
         f.write_all(bytes)?;
-        f.sync_all()?;
+        f.sync_all()
+    });
+    let done = written.and_then(|()| std::fs::rename(&tmp, path));
+    if done.is_err() {
+        let _ = std::fs::remove_file(&tmp);
     }
-    std::fs::rename(&tmp, path)
+    done
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 //!   transcription (4 segments per phase), through `run`, a second `run` into the same folder
 //!   (resume: nothing solved again), `fit` and `map`.
 //! * `one_and_two_workers_give_identical_results` (default suite): the micro study with one
-//!   and with two workers, identical rows.
+//!   and with two workers, byte-identical result files.
 //! * The `configs/quick.toml` studies (both strategies, ~40 solves, minutes in release) are
 //!   `#[ignore]`d: `cargo test --release --test suite study_run -- --ignored`.
 
@@ -216,12 +216,15 @@ fn micro_study_runs_resumes_and_maps() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Issue #17: the results do not depend on the number of workers. The micro study (its first
-/// round along the warm-start tree, each sample from its parent's solution) solved with one
-/// worker and with two gives the same `solutions.csv` rows (timing and reason columns aside)
-/// and the same journal records but for their timings. The wall-clock budget per attempt is
-/// the one input that depends on the machine's load (`solver.time_budget_s`), so it is set far
-/// above what the attempts take here: the comparison is of the solver, not of the machine.
+/// Issues #17 and #20: the results do not depend on the number of workers, byte for byte. The
+/// micro study (its first round along the warm-start tree, each sample from its parent's
+/// solution) solved with one worker and with two gives byte-identical files: the samples, the
+/// solutions (CSV and Parquet), the trajectories, the surrogate and its fit report, and every
+/// map. What is left out is what records the run rather than its results: the journal and
+/// `timings.csv` (wall-clock times), and the findings (`summary.md`, `findings.json`), which
+/// state the run's wall time and folder. The wall-clock budget per attempt is the one input
+/// that depends on the machine's load (`solver.time_budget_s`), so it is set far above what the
+/// attempts take here: the comparison is of the solver, not of the machine.
 #[test]
 fn one_and_two_workers_give_identical_results() {
     let dir = tmp("workers");
@@ -230,6 +233,7 @@ fn one_and_two_workers_give_identical_results() {
     assert_ne!(micro, MICRO);
     std::fs::write(&cfg, micro).unwrap();
     let mut rows = Vec::new();
+    let mut files = Vec::new();
     for jobs in ["1", "2"] {
         let out = dir.join(format!("jobs{jobs}"));
         let (c, o, e) = mecomap(&[
@@ -242,6 +246,7 @@ fn one_and_two_workers_give_identical_results() {
         ]);
         assert_eq!(c, 0, "{o}\n{e}");
         rows.push(solution_rows(&out.join("drl")));
+        files.push(result_files(&out.join("drl")));
     }
     assert_eq!(rows[0].len(), 6);
     assert!(
@@ -250,7 +255,48 @@ fn one_and_two_workers_give_identical_results() {
         rows[0]
     );
     assert_eq!(rows[0], rows[1], "1 and 2 workers differ");
+    let names = |f: &Vec<(String, Vec<u8>)>| f.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&files[0]), names(&files[1]));
+    for want in [
+        "solutions.parquet",
+        "solutions.csv",
+        "surrogate.json",
+        "trajectories.parquet",
+        "maps/drl_propellant_map.png",
+        "maps/drl_propellant_map.svg",
+    ] {
+        assert!(names(&files[0]).iter().any(|n| n == want), "{want} missing");
+    }
+    for ((name, a), (_, b)) in files[0].iter().zip(&files[1]) {
+        assert!(a == b, "{name} differs between 1 and 2 workers");
+    }
+    // the timings are kept, in their own table
+    let timings = std::fs::read_to_string(dir.join("jobs1/drl/timings.csv")).unwrap();
+    assert!(timings.starts_with("id,solve_time_s,"), "{timings}");
+    assert_eq!(timings.lines().count(), 7, "{timings}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every file of a strategy folder that holds results (relative path and bytes, sorted by
+/// path): all but the journal and `timings.csv`, which record the run.
+fn result_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    fn walk(root: &Path, d: &Path, out: &mut Vec<(String, Vec<u8>)>) {
+        for e in std::fs::read_dir(d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
+                if rel != "journal.jsonl" && rel != "timings.csv" {
+                    out.push((rel, std::fs::read(&p).unwrap()));
+                }
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out);
+    out.sort();
+    out
 }
 
 /// `configs/quick.toml` end to end: run (both strategies), map, compare.

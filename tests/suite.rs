@@ -38,3 +38,4 @@ mod val_propagate;
 mod val_surrogate;
 mod val_vehicle;
 mod val_verify;
+mod write_failure;

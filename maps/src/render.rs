@@ -164,7 +164,7 @@ pub fn render_with<'a>(
         })?;
     }
     for (path, bytes) in [(&png_path, png.as_slice()), (&svg_path, svg.as_bytes())] {
-        std::fs::write(path, bytes).map_err(|source| MapsError::Io {
+        write_atomic(path, bytes).map_err(|source| MapsError::Io {
             path: path.clone(),
             source,
         })?;
@@ -173,6 +173,25 @@ pub fn render_with<'a>(
         png: png_path,
         svg: svg_path,
     })
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so a
+/// reader never sees a half-written figure; on a failure the temporary file is removed.
+fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let mut name: OsString = path.as_os_str().to_owned();
+    name.push(".tmp");
+    let tmp = PathBuf::from(name);
+    let done = std::fs::File::create(&tmp)
+        .and_then(|mut f| {
+            f.write_all(bytes)?;
+            f.sync_all()
+        })
+        .and_then(|()| std::fs::rename(&tmp, path));
+    if done.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    done
 }
 
 /// Draws `figure` and returns `(PNG bytes, SVG text)` without touching the file system.

@@ -1,7 +1,6 @@
 //! Minimal CSV reading and writing for the aerodynamic tables (comma-separated, one header
 //! line with the column names carrying the units, no quoting needed).
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::{AeroError, Result};
@@ -21,13 +20,13 @@ pub(crate) fn write(
         path: path.to_path_buf(),
         source,
     };
-    let file = std::fs::File::create(path).map_err(io)?;
-    let mut w = std::io::BufWriter::new(file);
-    writeln!(w, "{}", header.join(",")).map_err(io)?;
+    let mut text = header.join(",");
+    text.push('\n');
     for row in rows {
-        writeln!(w, "{}", row.join(",")).map_err(io)?;
+        text.push_str(&row.join(","));
+        text.push('\n');
     }
-    w.flush().map_err(io)
+    crate::table::write_atomic(path, text.as_bytes()).map_err(io)
 }
 
 /// A CSV file read into memory.

@@ -8,7 +8,8 @@
 //! anything is appended. A malformed line elsewhere (a flipped byte, an edit) is corruption:
 //! it is skipped and reported with its line number, the good lines are kept, and the line is
 //! left in the file as it is (nothing is deleted); its sample, when no other line records it,
-//! is solved again. The journal is
+//! is solved again. A write that fails (a full disk, a file-size limit) is an error that stops
+//! the run, and the file is cut back to its last whole line first. The journal is
 //! locked (`File::try_lock`, advisory, released when the process dies) so two processes cannot
 //! run in one folder.
 //!
@@ -274,7 +275,8 @@ impl Journal {
         ))
     }
 
-    /// Append one entry durably: one `write_all` of the whole line, flush, `sync_data`.
+    /// Append one entry durably: one `write_all` of the whole line, flush, `sync_data`. A
+    /// failed write is an error, and the file is cut back to its length before the write.
     pub fn append<R: BatchRecord>(&self, entry: &JournalEntry<R>) -> Result<()> {
         let mut line = serde_json::to_string(entry).map_err(|source| BatchError::Serialize {
             id: entry.id,
@@ -293,10 +295,18 @@ impl Journal {
         // A poisoned lock only means another worker panicked while holding it, which cannot
         // happen here (nothing in this block panics); the file is still usable.
         let mut f = self.file.lock().unwrap_or_else(|p| p.into_inner());
-        f.write_all(line.as_bytes())
+        let before = f.metadata().map_err(io_err(&self.path))?.len();
+        let written = f
+            .write_all(line.as_bytes())
             .and_then(|()| f.flush())
-            .and_then(|()| f.sync_data())
-            .map_err(io_err(&self.path))
+            .and_then(|()| f.sync_data());
+        if written.is_err() {
+            // A full disk or a file-size limit may have let part of the line through: cut the
+            // file back to its last whole line, so the journal stays consistent for the next
+            // run (which solves this sample again).
+            let _ = f.set_len(before).and_then(|()| f.sync_data());
+        }
+        written.map_err(io_err(&self.path))
     }
 }
 

@@ -11,8 +11,12 @@
 //! - `journal.jsonl` — one JSON object per finished attempt, appended durably (one `write_all`
 //!   of the whole line, `flush`, `sync_data`, under a mutex) *before* the attempt counts as
 //!   done; it is the only source of truth;
-//! - `solutions.csv` (one row per solved id, sorted) and `trajectories/<id>.csv`, rewritten
-//!   atomically (temporary file, fsync, rename) from the journal at the end of every run;
+//! - `solutions.csv` (one row per solved id, sorted), `timings.csv` (the same ids' wall-clock
+//!   times, [`BatchRecord::timings_header`]) and `trajectories/<id>.csv`, rewritten
+//!   atomically (temporary file, fsync, rename) from the journal at the end of every run. The
+//!   times are kept out of `solutions.csv` so that, for a deterministic solver and a budget
+//!   that never triggers, the same configuration and seed give a byte-identical
+//!   `solutions.csv` (and Parquet twin) with any number of jobs;
 //! - `polish.json` — the report of the polishing pass (below), when it is enabled.
 //!
 //! # Rounds, retries and determinism
@@ -109,6 +113,8 @@ pub const JOURNAL_FILE: &str = "journal.jsonl";
 pub const META_FILE: &str = "study.json";
 /// File name of the solutions table.
 pub const SOLUTIONS_FILE: &str = "solutions.csv";
+/// File name of the timings table ([`BatchRecord::timings_header`]).
+pub const TIMINGS_FILE: &str = "timings.csv";
 /// All trajectories in one long table with an `id` column.
 pub const TRAJECTORIES_PARQUET: &str = "trajectories.parquet";
 /// Folder of the per-sample trajectories.
@@ -140,6 +146,16 @@ pub trait BatchRecord: Serialize + DeserializeOwned + Clone + Send + Sync {
     /// The trajectory as CSV, written to `trajectories/<id>.csv` (default: none).
     fn trajectory_csv(&self) -> Option<String> {
         None
+    }
+    /// The header of `timings.csv` (no trailing newline): the run-to-run varying part of a
+    /// record (wall-clock times), kept out of `solutions.csv` so that it is reproducible
+    /// byte for byte. Default: none (no `timings.csv`).
+    fn timings_header() -> Option<String> {
+        None
+    }
+    /// The row of this record in `timings.csv`, columns as in [`Self::timings_header`].
+    fn timings_row(&self) -> String {
+        String::new()
     }
     /// Called on a *successful* record that returned after its deadline (default: nothing);
     /// a record may keep the fact in a column.

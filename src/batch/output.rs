@@ -1,5 +1,6 @@
-//! The tables written from the journal: `solutions.csv` (one row per recorded id, sorted) and
-//! `trajectories/<id>.csv`, each atomically (temporary file, fsync, rename) so a reader never
+//! The tables written from the journal: `solutions.csv` (one row per recorded id, sorted),
+//! `timings.csv` (the same ids' wall-clock times, apart so that the solutions are
+//! reproducible byte for byte) and `trajectories/<id>.csv`, each atomically (temporary file, fsync, rename) so a reader never
 //! sees a half-written file.
 //!
 //! `solutions.parquet`, the Parquet twin (SPEC §6, polars), is written next to the CSV from
@@ -8,7 +9,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::{io_err, BatchRecord, Result, SOLUTIONS_FILE, TRAJECTORY_DIR};
+use super::{io_err, BatchRecord, Result, SOLUTIONS_FILE, TIMINGS_FILE, TRAJECTORY_DIR};
 use crate::table::write_atomic;
 
 /// The text of `solutions.csv` for `records` (sorted by id by the map).
@@ -35,6 +36,16 @@ pub(crate) fn write_outputs<R: BatchRecord>(
     crate::table::Table::read_csv(&path)
         .and_then(|t| t.write_parquet(&pq))
         .map_err(|e| super::BatchError::Invalid(format!("{}: {e}", pq.display())))?;
+    if let Some(header) = R::timings_header() {
+        let mut t = header;
+        t.push('\n');
+        for r in records.values() {
+            t.push_str(&r.timings_row());
+            t.push('\n');
+        }
+        let p = dir.join(TIMINGS_FILE);
+        write_atomic(&p, t.as_bytes()).map_err(io_err(&p))?;
+    }
     let tdir = dir.join(TRAJECTORY_DIR);
     let mut long = Vec::new();
     for (id, r) in records {
@@ -63,10 +74,8 @@ pub(crate) fn write_outputs<R: BatchRecord>(
             long.into_iter().filter(|t| t.names == names).collect();
         if let Some(t) = crate::table::Table::concat(&same) {
             let p = dir.join(super::TRAJECTORIES_PARQUET);
-            let tmp = p.with_extension("parquet.tmp");
-            t.write_parquet(&tmp)
+            t.write_parquet(&p)
                 .map_err(|e| super::BatchError::Invalid(format!("{}: {e}", p.display())))?;
-            std::fs::rename(&tmp, &p).map_err(io_err(&p))?;
         }
     }
     Ok(())

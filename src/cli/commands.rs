@@ -297,7 +297,6 @@ fn propagate_cmd(
 
 /// Write trajectory points as CSV with units in the header.
 pub fn write_points_csv(path: &Path, pts: &[TrajectoryPoint]) -> Result<()> {
-    use std::io::Write;
     let mut out = String::from(
         "time_s,latitude_deg,longitude_deg,altitude_km,velocity_m_s,fpa_deg,heading_deg,mass_kg,mach,dynamic_pressure_pa,heat_flux_w_m2,axial_load_g,aoa_deg\n",
     );
@@ -319,9 +318,7 @@ pub fn write_points_csv(path: &Path, pts: &[TrajectoryPoint]) -> Result<()> {
             p.aoa_deg
         ));
     }
-    let mut f = std::fs::File::create(path)
-        .with_context(|| format!("--trajectory: cannot create {}", path.display()))?;
-    f.write_all(out.as_bytes())
+    crate::table::write_atomic(path, out.as_bytes())
         .with_context(|| format!("--trajectory: cannot write {}", path.display()))?;
     Ok(())
 }

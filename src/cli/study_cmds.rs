@@ -160,7 +160,8 @@ pub fn write_findings(
         md.push_str(&format!("\n{n}\n"));
     }
     let path = out.join("summary.md");
-    std::fs::write(&path, md).with_context(|| format!("{}", path.display()))?;
+    crate::table::write_atomic(&path, md.as_bytes())
+        .with_context(|| format!("{}", path.display()))?;
     let claims = crate::report::claims(found[0].as_ref(), found[1].as_ref(), cmp);
     let json = serde_json::json!({
         "rtls": found[0],
@@ -169,8 +170,11 @@ pub fn write_findings(
         "note": note,
     });
     let jpath = out.join("findings.json");
-    std::fs::write(&jpath, serde_json::to_string_pretty(&json)? + "\n")
-        .with_context(|| format!("{}", jpath.display()))?;
+    crate::table::write_atomic(
+        &jpath,
+        (serde_json::to_string_pretty(&json)? + "\n").as_bytes(),
+    )
+    .with_context(|| format!("{}", jpath.display()))?;
     println!("findings beside seed 001 → {}", path.display());
     Ok(())
 }

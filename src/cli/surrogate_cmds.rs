@@ -607,7 +607,8 @@ fn query_table(sur: &Surrogate, inp: &Path, out: &Path) -> Result<()> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create the folder `{}`", dir.display()))?;
     }
-    std::fs::write(out, text).with_context(|| format!("cannot write `{}`", out.display()))?;
+    crate::table::write_atomic(out, text.as_bytes())
+        .with_context(|| format!("cannot write `{}`", out.display()))?;
     println!("wrote {} points to {}", points.len(), out.display());
     Ok(())
 }

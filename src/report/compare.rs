@@ -194,7 +194,7 @@ fn csv_num(x: f64) -> String {
 }
 
 fn write_file(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).map_err(|source| ReportError::Io {
+    crate::table::write_atomic(path, text.as_bytes()).map_err(|source| ReportError::Io {
         path: path.to_path_buf(),
         source,
     })

@@ -224,7 +224,7 @@ impl SolveRecord {
             .map(|c| c.trim().to_string())
             .collect();
         let want: Vec<String> = crate::table::split_csv(&Self::csv_header(strategy));
-        debug_assert_eq!(want.len(), 13 + phase_names(strategy).len() + 19);
+        debug_assert_eq!(want.len(), 13 + phase_names(strategy).len() + 18);
         let mut at = Vec::with_capacity(want.len());
         for w in &want {
             let k = header.iter().position(|h| h == w).ok_or_else(|| {
@@ -280,7 +280,7 @@ impl SolveRecord {
             let b = 13 + n_ph;
             let it = num(b + 12)?;
             r.iterations = if it.is_finite() { it as u32 } else { 0 };
-            let fields: [&mut f64; 18] = [
+            let fields: [&mut f64; 17] = [
                 &mut r.max_dynamic_pressure_pa,
                 &mut r.max_dynamic_pressure_altitude_km,
                 &mut r.max_heat_flux_w_m2,
@@ -293,7 +293,6 @@ impl SolveRecord {
                 &mut r.landing_longitude_deg,
                 &mut r.landing_distance_from_launch_km,
                 &mut r.boostback_dv_m_s,
-                &mut r.solve_time_s,
                 &mut r.max_position_defect_m,
                 &mut r.max_velocity_defect_m_s,
                 &mut r.max_mass_defect_kg,
@@ -303,6 +302,11 @@ impl SolveRecord {
             for (k, f) in fields.into_iter().enumerate() {
                 // column b + 12 is the iteration count
                 *f = num(b + k + usize::from(k >= 12))?;
+            }
+            // the wall-clock time is in `timings.csv`; tables written before it moved there
+            // carry it as a column
+            if let Some(k) = header.iter().position(|h| h == "solve_time_s") {
+                r.solve_time_s = row[k].trim().parse().unwrap_or(f64::NAN);
             }
             out.push(r);
         }
@@ -393,7 +397,6 @@ impl SolveRecord {
                 "landing_distance_from_launch_km",
                 "boostback_dv_m_s",
                 "iterations",
-                "solve_time_s",
                 "max_position_defect_m",
                 "max_velocity_defect_m_s",
                 "max_mass_defect_kg",
@@ -463,7 +466,6 @@ impl SolveRecord {
         }
         cells.push(self.iterations.to_string());
         for v in [
-            self.solve_time_s,
             self.max_position_defect_m,
             self.max_velocity_defect_m_s,
             self.max_mass_defect_kg,
@@ -472,6 +474,55 @@ impl SolveRecord {
         ] {
             cells.push(num(v));
         }
+        cells.join(",")
+    }
+}
+
+/// The columns of `timings.csv`: where each sample's wall-clock time went
+/// ([`SolveProfile`]). Kept apart from `solutions.csv` so that the solutions of a given
+/// configuration and seed are byte-identical from run to run and with any number of workers.
+pub const TIMINGS_COLUMNS: [&str; 12] = [
+    "id",
+    "solve_time_s",
+    "nlp_solves",
+    "eval_values_jacobian_s",
+    "eval_hessian_s",
+    "kkt_factorisation_s",
+    "kkt_solves_s",
+    "restoration_s",
+    "nlp_other_s",
+    "first_guess_s",
+    "repropagation_s",
+    "orchestration_s",
+];
+
+impl SolveRecord {
+    /// One row of `timings.csv`, columns as [`TIMINGS_COLUMNS`] (NaN as an empty cell).
+    pub fn timings_row(&self) -> String {
+        let p = &self.profile;
+        let mut cells = vec![self.id.to_string()];
+        cells.extend(
+            [
+                self.solve_time_s,
+                p.nlp_solves as f64,
+                p.eval_values_jacobian_s,
+                p.eval_hessian_s,
+                p.kkt_factorisation_s,
+                p.kkt_solves_s,
+                p.restoration_s,
+                p.nlp_other_s,
+                p.first_guess_s,
+                p.repropagation_s,
+                p.orchestration_s,
+            ]
+            .map(|v| {
+                if v.is_finite() {
+                    format!("{v}")
+                } else {
+                    String::new()
+                }
+            }),
+        );
         cells.join(",")
     }
 }
@@ -673,6 +724,12 @@ impl<T: StrategyTag> crate::batch::BatchRecord for Tagged<T> {
     }
     fn trajectory_csv(&self) -> Option<String> {
         (!self.record.trajectory_csv.is_empty()).then(|| self.record.trajectory_csv.clone())
+    }
+    fn timings_header() -> Option<String> {
+        Some(TIMINGS_COLUMNS.join(","))
+    }
+    fn timings_row(&self) -> String {
+        self.record.timings_row()
     }
     fn better_than(&self, other: &Self) -> bool {
         self.record.better_than(&other.record)

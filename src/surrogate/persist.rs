@@ -241,11 +241,7 @@ impl Surrogate {
             path: path.to_path_buf(),
             source,
         };
-        let mut tmp = path.as_os_str().to_owned();
-        tmp.push(".tmp");
-        let tmp = std::path::PathBuf::from(tmp);
-        std::fs::write(&tmp, self.to_json() + "\n").map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)
+        crate::table::write_atomic(path, (self.to_json() + "\n").as_bytes()).map_err(io)
     }
 
     /// Reads and validates `path`.
