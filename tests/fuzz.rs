@@ -186,26 +186,34 @@ fn random_meco(rng: &mut ChaCha8Rng, id: usize, strategy: Strategy) -> Sample {
     }
 }
 
-/// 20 random MECO solves (10 per strategy) on small meshes through the study's batch: every
-/// sample gets a journal record with a status and, when it is not optimal, a reason; none is
-/// a panic, and none hangs. The wall-clock budget is cooperative: the NLP iterations observe
-/// it, the stages between the NLP solves (first guesses, re-propagation) are not interrupted,
-/// so an attempt may return after its budget (then recorded `time_budget`); the bound asserted
-/// here, 3 × budget + 30 s, catches a hang, and the test prints the slowest attempt.
-#[test]
-fn random_meco_solves_end_with_a_recorded_status() {
+/// How far past its budget an attempt may return: the last unit of work that started before
+/// the deadline (an NLP iteration, one guidance descent, one re-propagation) finishes.
+const ATTEMPT_OVERRUN_FACTOR: f64 = 1.2;
+const ATTEMPT_OVERRUN_S: f64 = 3.0;
+
+/// What a run of random MECO solves found: statuses by kind per strategy, the slowest attempt.
+#[derive(Default)]
+struct FuzzReport {
+    by_status: std::collections::BTreeMap<String, usize>,
+    solves: usize,
+    slowest_s: f64,
+    slowest: String,
+}
+
+/// `n` random MECO solves per strategy (seeded by `seed`) on 4-segment meshes through the
+/// study's batch (2 jobs, no retries, `budget_s` per attempt), each checked: a journal record
+/// with a status, a reason when it is not optimal, no panic, back within its time limit.
+fn random_meco_solves(n: usize, seed: u64, budget_s: f64, verbose: bool) -> FuzzReport {
     let mut cfg = Config::default();
     cfg.solver.segments_per_phase = 4;
     cfg.solver.aero_coast_segments = 4;
     cfg.solver.max_iterations = 120;
     cfg.solver.multistarts = 0;
-    let budget_s = 10.0;
-    let mut rng = ChaCha8Rng::seed_from_u64(1000);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut report = FuzzReport::default();
     for strategy in [Strategy::Rtls, Strategy::Drl] {
-        let samples: Vec<Sample> = (0..10)
-            .map(|i| random_meco(&mut rng, i, strategy))
-            .collect();
-        let dir = scratch(strategy.name());
+        let samples: Vec<Sample> = (0..n).map(|i| random_meco(&mut rng, i, strategy)).collect();
+        let dir = scratch(&format!("{}-{seed}", strategy.name()));
         let opts = BatchOptions {
             jobs: 2,
             progress: false,
@@ -237,31 +245,62 @@ fn random_meco_solves_end_with_a_recorded_status() {
             .map(|l| serde_json::from_str(l).unwrap())
             .collect();
         assert_eq!(entries.len(), samples.len());
-        let slowest = entries
-            .iter()
-            .filter_map(|e| e["elapsed_s"].as_f64())
-            .fold(0.0, f64::max);
-        eprintln!("{strategy}: slowest attempt {slowest:.1} s (budget {budget_s} s)");
         for e in &entries {
             let s = &samples[e["id"].as_u64().unwrap() as usize];
-            eprintln!(
-                "{strategy} {:.1} m/s, {:.2} deg, {:.3} km: {} ({:.1} s) {}",
-                s.velocity_m_s,
-                s.fpa_deg,
-                s.third,
-                e["record"]["status"].as_str().unwrap_or(""),
-                e["elapsed_s"].as_f64().unwrap_or(f64::NAN),
-                e["record"]["reason"].as_str().unwrap_or("")
-            );
-        }
-        for e in &entries {
             let status = e["record"]["status"].as_str().unwrap_or("");
             let reason = e["record"]["reason"].as_str().unwrap_or("");
+            let elapsed = e["elapsed_s"].as_f64().unwrap();
+            let line = format!(
+                "{strategy} {:.1} m/s, {:.2} deg, {:.3} km: {status} ({elapsed:.1} s) {reason}",
+                s.velocity_m_s, s.fpa_deg, s.third,
+            );
+            if verbose {
+                eprintln!("{line}");
+            }
             assert!(!status.is_empty(), "{e}");
             assert!(status == "optimal" || !reason.is_empty(), "no reason: {e}");
-            let elapsed = e["elapsed_s"].as_f64().unwrap();
-            assert!(elapsed <= 3.0 * budget_s + 30.0, "a hang: {e}");
+            assert!(
+                elapsed <= ATTEMPT_OVERRUN_FACTOR * budget_s + ATTEMPT_OVERRUN_S,
+                "past the time limit: {line}"
+            );
+            *report
+                .by_status
+                .entry(format!("{strategy} {status}"))
+                .or_default() += 1;
+            report.solves += 1;
+            if elapsed > report.slowest_s {
+                report.slowest_s = elapsed;
+                report.slowest = line;
+            }
         }
         let _ = std::fs::remove_dir_all(&dir);
     }
+    eprintln!(
+        "{} solves, panics: 0, statuses: {:?}; slowest attempt {:.1} s (budget {budget_s} s): {}",
+        report.solves, report.by_status, report.slowest_s, report.slowest
+    );
+    report
+}
+
+/// 20 random MECO solves (10 per strategy) on small meshes through the study's batch: every
+/// sample gets a journal record with a status and, when it is not optimal, a reason; none is
+/// a panic, and none runs past its time limit. The wall-clock budget is observed by every NLP
+/// iteration, by the first guess's search over entry burns (one candidate descent at a time)
+/// and by the stages between the NLP solves (structures, mesh refinement, margin problem), so
+/// an attempt overruns it by at most one such unit of work; the bound asserted here is
+/// 1.2 × budget + 3 s, and the test prints the slowest attempt.
+#[test]
+fn random_meco_solves_end_with_a_recorded_status() {
+    let r = random_meco_solves(10, 1000, 10.0, true);
+    assert_eq!(r.solves, 20);
+}
+
+/// The same checks on 1000 random MECO solves (500 per strategy, another seed, 5 s budget);
+/// its figure (statuses by kind, the slowest attempt) is in `docs/validation.md`:
+/// `cargo test --release --test suite fuzz::thousand -- --ignored --nocapture`.
+#[test]
+#[ignore = "expensive: 1000 solves, about half an hour on 2 cores"]
+fn thousand_random_meco_solves_end_with_a_recorded_status() {
+    let r = random_meco_solves(500, 2026, 5.0, false);
+    assert_eq!(r.solves, 1000);
 }

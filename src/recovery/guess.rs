@@ -72,6 +72,10 @@ pub struct GuidanceSettings {
     pub samples_per_phase: usize,
     /// Longest propagation per phase, s.
     pub max_phase_time_s: f64,
+    /// Wall-clock deadline of the automatic entry-burn choice: no further candidate is
+    /// propagated after it (the search ends with what it has; at extreme MECO conditions
+    /// where no candidate keeps the loads it propagates 78 descents). `None`: no deadline.
+    pub deadline: Option<std::time::Instant>,
 }
 
 impl Default for GuidanceSettings {
@@ -90,6 +94,7 @@ impl Default for GuidanceSettings {
             glide_end_altitude_m: 15e3,
             samples_per_phase: 41,
             max_phase_time_s: 3000.0,
+            deadline: None,
         }
     }
 }
@@ -473,6 +478,9 @@ pub fn propagate_guidance(
     // limit by its own acceleration as the stage empties, so the loads are not monotone in
     // the burn's length and every candidate is tried)
     for k in 1..=ENTRY_BURN_RAISES {
+        if settings.past_deadline() {
+            break;
+        }
         let raised = GuidanceSettings {
             entry_burn_start_altitude_m: settings.entry_burn_start_altitude_m
                 + k as f64 * ENTRY_BURN_RAISE_M,
@@ -501,6 +509,14 @@ fn scan_entry_burns(
 ) -> (Option<GuidedTrajectory>, Option<Result<GuidedTrajectory>>) {
     let mut last = None;
     for &d in &settings.entry_burn_candidates_s {
+        if settings.past_deadline() {
+            if last.is_none() {
+                last = Some(Err(GuessError::Settings(
+                    "time budget reached in the first guess's entry-burn search".into(),
+                )));
+            }
+            break;
+        }
         match propagate_with(dynm, x0, d.max(0.0), settings) {
             Ok(tr) => {
                 if settings.loads_ok(&tr) {
@@ -519,6 +535,11 @@ fn scan_entry_burns(
 }
 
 impl GuidanceSettings {
+    /// Whether [`Self::deadline`] has passed.
+    fn past_deadline(&self) -> bool {
+        self.deadline.is_some_and(|d| std::time::Instant::now() >= d)
+    }
+
     /// Whether the propagated descent `tr` keeps the dynamic-pressure, heat-flux and
     /// axial-load limits of the automatic entry-burn choice.
     fn loads_ok(&self, tr: &GuidedTrajectory) -> bool {

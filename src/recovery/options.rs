@@ -218,6 +218,23 @@ impl RecoveryOptions {
         o
     }
 
+    /// Sets the wall-clock deadline of the whole solve: every NLP iteration
+    /// ([`SqpSettings::deadline`]), the first guesses' search over entry burns
+    /// ([`GuidanceSettings::deadline`]) and the stages between the NLP solves
+    /// ([`Self::past_deadline`]: another structure, a mesh refinement pass, the margin problem)
+    /// stop at it.
+    pub fn set_deadline(&mut self, deadline: std::time::Instant) {
+        self.sqp.deadline = Some(deadline);
+        self.guidance.deadline = Some(deadline);
+    }
+
+    /// Whether the deadline of [`Self::set_deadline`] has passed (never without one).
+    pub fn past_deadline(&self) -> bool {
+        self.sqp
+            .deadline
+            .is_some_and(|d| std::time::Instant::now() >= d)
+    }
+
     /// The options [`crate::recovery::solve_recovery`] uses for `strategy`:
     /// [`RecoveryOptions::rtls_from_config`] or [`RecoveryOptions::from_config`] (DRL).
     pub fn for_strategy(cfg: &Config, strategy: Strategy) -> Self {

@@ -107,7 +107,7 @@ pub(crate) fn solve_structures(
             || (out.status == Status::Optimal && !out.feasible)
             || !out.landing_mass_kg.is_finite()
             || near_dry);
-    if !out.feasible && opts.margin_problem && infeasible {
+    if !out.feasible && opts.margin_problem && infeasible && !opts.past_deadline() {
         if let Some(p) = margin_verdict(cfg, dynm, opts, &each.tried, &mut out) {
             kept = p;
         }
@@ -146,6 +146,12 @@ fn solve_each(
     for &structure in &opts.structures {
         let t0 = Instant::now();
         let failed = |message: String| Attempt::failed(structure, t0, message);
+        if opts.past_deadline() {
+            each.messages
+                .push(format!("{}: time budget reached", structure.as_str()));
+            attempts.push(failed("time budget reached before this structure".into()));
+            continue;
+        }
         let built = build(structure);
         each.guess_time_s += t0.elapsed().as_secs_f64();
         let prob = match built {

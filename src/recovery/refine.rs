@@ -207,7 +207,7 @@ pub(crate) fn refine(
             Some(ver) if v > tol && pass <= opts.mesh_refinements => refined_meshes(prob, ver, tol),
             _ => None,
         };
-        let Some(meshes) = meshes else {
+        let Some(meshes) = meshes.filter(|_| !opts.past_deadline()) else {
             met.push((current, v));
             break;
         };

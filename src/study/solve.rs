@@ -96,6 +96,10 @@ pub fn multistart_options(cfg: &Config, strategy: Strategy, attempt: usize) -> R
 /// Status of a warm-start solve whose neighbour carries no stored solution.
 pub const STATUS_NO_WARM_START: &str = "no_warm_start";
 
+/// Status of a sample whose MECO condition the MECO model refuses (an RTLS downrange below
+/// the smallest one reachable from the pad's latitude, say): no solve was attempted.
+pub const STATUS_INVALID_INPUT: &str = "invalid_input";
+
 /// Solves the samples of one strategy (`T`).
 pub struct StudySolver<T: StrategyTag> {
     cfg: Config,
@@ -116,7 +120,7 @@ impl<T: StrategyTag> StudySolver<T> {
     fn solve_with(&self, sample: &Sample, deadline: Instant, attempt: usize) -> Tagged<T> {
         let inputs = self.inputs(sample);
         let mut opts = multistart_options(&self.cfg, T::STRATEGY, attempt);
-        opts.sqp.deadline = Some(deadline);
+        opts.set_deadline(deadline);
         let t0 = Instant::now();
         let res = crate::recovery::solve_recovery_with(&self.cfg, &inputs, &self.dynm, &opts);
         let note = (attempt > 0 && self.cfg.solver.starts_per_sample <= 1)
@@ -135,7 +139,7 @@ impl<T: StrategyTag> StudySolver<T> {
         let ws = warm.warm_start.as_ref()?;
         let inputs = self.inputs(sample);
         let mut opts = RecoveryOptions::for_strategy(&self.cfg, T::STRATEGY);
-        opts.sqp.deadline = Some(deadline);
+        opts.set_deadline(deadline);
         let t0 = Instant::now();
         let res = crate::recovery::solve_recovery_warm(&self.cfg, &inputs, &self.dynm, &opts, ws);
         let note = Some(format!("warm start from sample {}", warm.id));
@@ -162,6 +166,11 @@ impl<T: StrategyTag> StudySolver<T> {
     ) -> SolveRecord {
         let mut rec = match res {
             Ok(sol) => record_of(&self.cfg, sample, &sol),
+            // a MECO condition the model cannot represent (e.g. an RTLS downrange that the
+            // pad's latitude cannot reach) is an input outside the model, not a solver failure
+            Err(e @ crate::recovery::RecoveryError::Meco(_)) => {
+                SolveRecord::failed(sample.id, STATUS_INVALID_INPUT, &e.to_string())
+            }
             Err(e) => SolveRecord::failed(sample.id, "numerical_failure", &e.to_string()),
         };
         rec.id = sample.id;
