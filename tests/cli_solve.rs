@@ -1,6 +1,7 @@
 //! `mecomap solve`: the SPEC §6 JSON keys of a DRL solve and an RTLS solve with its time
 //! history (expensive: `--ignored`), a bad `--trajectory` name refused, and the multistart
-//! retries of a failed solve (cheap forced failures; a real DRL corner, `--ignored`).
+//! retries of a failed solve (cheap forced failures), and two DRL points once wrongly called
+//! infeasible solved to feasible optima (default suite).
 
 use std::process::Command;
 
@@ -142,30 +143,75 @@ fn failed_solve_is_retried_from_multistart_guesses() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// The DRL corner 2150 m/s, 65°, 85 km: from the guidance-law guess both structures fail (the
-/// with-entry-burn solve reaches its iteration limit, the margin problem does not converge), so
-/// before multistart `mecomap solve` called it infeasible; the first multistart guess (entry
-/// burn from 66 km, landing thrust fraction 0.80) lands it feasible (measured: 1457.44 kg,
-/// 106 s in release).
+/// Issue #18: two DRL points once reported "infeasible" although the domain is feasible
+/// throughout — 2300 m/s, 75°, 95 km (a failed margin problem had replaced the main problem's
+/// optimum) and the corner 2150 m/s, 65°, 85 km of `mecomap bench drl` (both structures failed
+/// from the guidance-law guess). Both are feasible optima of `mecomap solve` with the default
+/// configuration: status optimal, a positive margin, and the tightened final phase measured
+/// (what the first stop left on the table, under 0.1 kg).
 #[test]
-#[ignore = "expensive: three DRL solves and their margin problems, ~2 min in release"]
-fn drl_corner_is_feasible_after_multistart() {
-    let (code, out, err) = mecomap(&[
-        "solve",
-        "--strategy",
-        "drl",
-        "--velocity",
-        "2150",
-        "--fpa",
-        "65",
-        "--altitude",
-        "85",
-        "--json",
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert_eq!(v["feasible"], true, "{out}\n{err}");
-    assert!(v["multistart_attempts"].as_u64().unwrap() >= 1, "{out}");
-    let m = v["landing_mass_kg"].as_f64().unwrap();
-    assert!(m > 1400.0 && m < 1500.0, "{m}");
+fn drl_points_once_called_infeasible_are_feasible_optima() {
+    for (v, fpa, h, lo, hi) in [
+        ("2300", "75", "95", 1300.0, 1420.0),
+        ("2150", "65", "85", 1400.0, 1500.0),
+    ] {
+        let (code, out, err) = mecomap(&[
+            "solve",
+            "--strategy",
+            "drl",
+            "--velocity",
+            v,
+            "--fpa",
+            fpa,
+            "--altitude",
+            h,
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(j["status"], "optimal", "{v}/{fpa}/{h}: {out}");
+        assert_eq!(j["feasible"], true, "{out}");
+        assert!(j["margin_kg"].as_f64().unwrap() > 0.0, "{out}");
+        let m = j["landing_mass_kg"].as_f64().unwrap();
+        assert!(m > lo && m < hi, "{v}/{fpa}/{h}: {m} kg");
+        let gain = j["tightening_gain_kg"].as_f64().unwrap();
+        assert!((0.0..0.1).contains(&gain), "{v}/{fpa}/{h}: gain {gain} kg");
+    }
+}
+
+/// Issue #18: the verdict does not hang on the KKT tolerance. The DRL nominal point solved
+/// with `solver.kkt_tolerance` a hundredfold tighter (1e-8) and looser (1e-4) than the default
+/// keeps its verdict (optimal, feasible) and its landing mass within 0.5 kg. Measured on the
+/// 13 points of `mecomap bench drl` (`docs/validation.md`): no verdict changes; 8 of 13 landing
+/// masses within 0.5 kg, the others in nearby local optima up to 2.6 kg apart.
+#[test]
+fn kkt_tolerance_hundredfold_keeps_the_nominal_verdict() {
+    let dir = std::env::temp_dir().join(format!("mecomap-kkt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut masses = Vec::new();
+    for tol in ["1e-6", "1e-8", "1e-4"] {
+        let cfg = dir.join(format!("kkt{tol}.toml"));
+        std::fs::write(&cfg, format!("[solver]\nkkt_tolerance = {tol}\n")).unwrap();
+        let (code, out, err) = mecomap(&[
+            "solve",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--strategy",
+            "drl",
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(j["status"], "optimal", "kkt_tolerance {tol}: {out}");
+        assert_eq!(j["feasible"], true, "kkt_tolerance {tol}: {out}");
+        masses.push(j["landing_mass_kg"].as_f64().unwrap());
+    }
+    for (m, tol) in masses[1..].iter().zip(["1e-8", "1e-4"]) {
+        assert!(
+            (m - masses[0]).abs() <= 0.5,
+            "kkt_tolerance {tol}: {m} kg against {} kg at 1e-6",
+            masses[0]
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }

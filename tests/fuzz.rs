@@ -297,7 +297,7 @@ fn random_meco_solves_end_with_a_recorded_status() {
 
 /// The same checks on 1000 random MECO solves (500 per strategy, another seed, 5 s budget);
 /// its figure (statuses by kind, the slowest attempt) is in `docs/validation.md`:
-/// `cargo test --release --test suite fuzz::thousand -- --ignored --nocapture`.
+/// `cargo test --test suite fuzz::thousand -- --ignored --nocapture` (33 min on 2 cores).
 #[test]
 #[ignore = "expensive: 1000 solves, about half an hour on 2 cores"]
 fn thousand_random_meco_solves_end_with_a_recorded_status() {

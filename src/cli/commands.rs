@@ -614,6 +614,7 @@ fn print_solve_json(
         "min_meco_mass_kg": num(sol.min_meco_mass_kg),
         "structure": sol.flown_structure().map(|s| s.as_str()),
         "iterations": sol.iterations,
+        "tightening_gain_kg": num(sol.tightening_gain_kg),
         "solve_time_s": sol.time_s,
         "multistart_attempts": multistarts,
         "phases": phases,

@@ -86,6 +86,10 @@ pub struct SqpSettings {
     /// With `warm_start`: the interior point's initial barrier parameter μ₀ (without warm
     /// multipliers). Default 1e-4.
     pub warm_start_mu: f64,
+    /// With `warm_start`: how far the interior point pushes the starting point inside its
+    /// bounds ([`crate::nlp::IpmSettings::bound_push`] and `bound_frac`). Default 1e-5; a
+    /// re-solve of a converged point at a tighter tolerance uses its own barrier's scale.
+    pub warm_bound_push: f64,
 }
 
 impl Default for SqpSettings {
@@ -113,6 +117,7 @@ impl Default for SqpSettings {
             warm_start: false,
             central_bound_multipliers: false,
             warm_start_mu: 1e-4,
+            warm_bound_push: 1e-5,
         }
     }
 }

@@ -81,8 +81,8 @@ pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpS
             };
             if settings.warm_start {
                 ipm.mu_init = settings.warm_start_mu;
-                ipm.bound_push = 1e-5;
-                ipm.bound_frac = 1e-5;
+                ipm.bound_push = settings.warm_bound_push;
+                ipm.bound_frac = settings.warm_bound_push;
                 ipm.bound_mult_central = settings.central_bound_multipliers;
                 // a primal-dual warm start: the barrier near the one the multipliers belong to
                 // (from μ₀ = 1e-4 they are far off the central path: 95 instead of 8 iterations

@@ -537,7 +537,8 @@ fn scan_entry_burns(
 impl GuidanceSettings {
     /// Whether [`Self::deadline`] has passed.
     fn past_deadline(&self) -> bool {
-        self.deadline.is_some_and(|d| std::time::Instant::now() >= d)
+        self.deadline
+            .is_some_and(|d| std::time::Instant::now() >= d)
     }
 
     /// Whether the propagated descent `tr` keeps the dynamic-pressure, heat-flux and

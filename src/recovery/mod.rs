@@ -31,6 +31,7 @@ mod restarts;
 pub mod rtls;
 pub mod rtls_guess;
 pub mod solution;
+mod tighten;
 pub mod warm;
 
 pub use assess::{PeakLoads, TouchdownReport};

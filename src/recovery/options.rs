@@ -122,6 +122,9 @@ pub struct RecoveryOptions {
     /// the SQP's elastic subproblems cope with inconsistent linearisations: after 10 SQP
     /// iterations the interior-point method converged ([`super::refine`]).
     pub refine_sqp_iterations: usize,
+    /// The KKT tolerance of the tightened final phase of a feasible optimum, as a factor of
+    /// `sqp.tol_optimality` ([`super::tighten`]); 0 (or ≥ 1) skips it.
+    pub tighten_factor: f64,
 }
 
 /// The DRL options (the same type as every recovery problem's).
@@ -178,6 +181,7 @@ impl RecoveryOptions {
             mesh_refinements: cfg.solver.mesh_refinements as usize,
             refine_violation_fraction: cfg.solver.refine_violation_fraction,
             refine_sqp_iterations: 10,
+            tighten_factor: 1e-2,
         }
     }
 }

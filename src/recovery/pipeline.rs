@@ -75,6 +75,19 @@ pub(crate) fn solve_structures(
     } else {
         best
     };
+    // the feasible optimum solved once more at a hundredfold tighter KKT tolerance
+    // ([`super::tighten`]): the landing mass the first stop left on the table, reported
+    let (prob, sol, a) = if a.feasible {
+        let t = super::tighten::tighten(cfg, dynm, opts, (prob, sol, a));
+        if let Some(at) = t.attempt {
+            iterations += at.iterations;
+            out.attempts.push(at);
+        }
+        out.tightening_gain_kg = t.gain_kg;
+        t.kept
+    } else {
+        (prob, sol, a)
+    };
     fill(cfg, &mut out, &prob, sol, &a);
     // SPEC §3: feasible means met on the re-propagated trajectory; an optimum that the
     // refinement could not bring within ACCEPT_VIOLATION_FRACTION is no feasible landing
@@ -95,25 +108,37 @@ pub(crate) fn solve_structures(
         out.nlp_stats.add(&at.stats);
     }
     let mut kept = prob;
-    // the margin problem where the main problem reported local infeasibility, or its last
-    // iterate lands near the dry mass: after an iteration limit or a numerical failure far
-    // from it nothing says the vehicle cannot land (the retries try other first guesses),
-    // and the margin problem's two NLPs from the same start rarely converge either
-    let dry = cfg.vehicle.dry_mass_kg;
-    let near_dry = out.landing_mass_kg
-        <= dry + MARGIN_PROBLEM_BUDGET_FRACTION * (cfg.vehicle.meco_mass_kg - dry);
-    let infeasible = !flown_excess
-        && (out.status == Status::Infeasible
-            || (out.status == Status::Optimal && !out.feasible)
-            || !out.landing_mass_kg.is_finite()
-            || near_dry);
-    if !out.feasible && opts.margin_problem && infeasible && !opts.past_deadline() {
+    if opts.margin_problem
+        && !opts.past_deadline()
+        && margin_problem_needed(cfg, &out, flown_excess)
+    {
         if let Some(p) = margin_verdict(cfg, dynm, opts, &each.tried, &mut out) {
             kept = p;
         }
     }
     out.time_s = start.elapsed().as_secs_f64();
     (out, Some(kept))
+}
+
+/// Whether the margin problem follows the main problem's result `out` (module docs,
+/// "Verdicts"): never after a feasible optimum, whose answer stands whatever a margin problem
+/// would do, nor after one that converged but exceeds a load limit between the nodes
+/// (`flown_excess`: the transcription's error, not the vehicle's); otherwise where the main
+/// problem reported local infeasibility, converged outside a tolerance, has no landing mass,
+/// or its last iterate lands near the dry mass. After an iteration limit or a numerical
+/// failure far from it nothing says the vehicle cannot land (the retries try other first
+/// guesses), and the margin problem's two NLPs from the same start rarely converge either.
+fn margin_problem_needed(cfg: &Config, out: &RecoverySolution, flown_excess: bool) -> bool {
+    if out.feasible || flown_excess {
+        return false;
+    }
+    let dry = cfg.vehicle.dry_mass_kg;
+    let near_dry = out.landing_mass_kg
+        <= dry + MARGIN_PROBLEM_BUDGET_FRACTION * (cfg.vehicle.meco_mass_kg - dry);
+    out.status == Status::Infeasible
+        || out.status == Status::Optimal
+        || !out.landing_mass_kg.is_finite()
+        || near_dry
 }
 
 /// What [`solve_each`] found.
@@ -313,4 +338,60 @@ pub fn solve_problems(
             .cloned()
             .ok_or_else(|| format!("no {} problem given", structure.as_str()))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn main_result(status: Status, feasible: bool, landing_mass_kg: f64) -> RecoverySolution {
+        let mut out = RecoverySolution::unsolved(Strategy::Drl);
+        out.status = status;
+        out.feasible = feasible;
+        out.landing_mass_kg = landing_mass_kg;
+        out
+    }
+
+    /// Issue #18: a converged, feasible main problem is the answer, whatever the margin
+    /// problem would do; the margin problem never runs after it, so a failed margin problem
+    /// cannot turn it into "infeasible" or "unknown".
+    #[test]
+    fn a_feasible_optimum_stands_without_the_margin_problem() {
+        let cfg = Config::default();
+        let out = main_result(Status::Optimal, true, 1480.65);
+        assert!(!margin_problem_needed(&cfg, &out, false));
+        assert_eq!(out.verdict(), "optimal");
+        // with the margin problem failing (its reason appended, no minimum MECO mass), the
+        // main answer is unchanged
+        let mut failed_margin = out.clone();
+        failed_margin
+            .message
+            .push_str("; minimum-MECO-mass problem: iteration_limit");
+        assert_eq!(failed_margin.verdict(), "optimal");
+    }
+
+    /// The other branches: a main solve that did not converge and lands far above the dry
+    /// mass gets no margin problem (its status stays, the verdict is `unknown`); one that
+    /// reports local infeasibility, or lands near the dry mass, does, and only a converged
+    /// margin problem (a finite minimum MECO mass) makes the verdict `infeasible`.
+    #[test]
+    fn only_a_converged_margin_problem_says_infeasible() {
+        let cfg = Config::default();
+        let far = main_result(Status::IterationLimit, false, 1500.0);
+        assert!(!margin_problem_needed(&cfg, &far, false));
+        assert_eq!(far.verdict(), "unknown");
+        let near = main_result(Status::IterationLimit, false, 960.0);
+        assert!(margin_problem_needed(&cfg, &near, false));
+        let local = main_result(Status::Infeasible, false, f64::NAN);
+        assert!(margin_problem_needed(&cfg, &local, false));
+        // the margin problem failed: no verdict about the vehicle
+        assert_eq!(local.verdict(), "unknown");
+        let mut converged = local.clone();
+        converged.min_meco_mass_kg = 2050.0;
+        assert_eq!(converged.verdict(), "infeasible");
+        // an optimum over a load limit between the nodes is the transcription's error
+        let over = main_result(Status::Optimal, false, 1500.0);
+        assert!(!margin_problem_needed(&cfg, &over, true));
+        assert!(margin_problem_needed(&cfg, &over, false));
+    }
 }

@@ -121,6 +121,10 @@ pub struct RecoverySolution {
     pub attempts: Vec<Attempt>,
     /// The kept optimal-control solution.
     pub solution: Option<OcpSolution>,
+    /// The landing mass gained by the tightened final phase (a hundredfold tighter KKT
+    /// tolerance, warm from the optimum; [`super::tighten`]), kg: what the first stop left on
+    /// the table. NaN when it did not run (no feasible optimum) or did not converge.
+    pub tightening_gain_kg: f64,
     /// Minimum MECO mass needed to land dry, kg, when the main problem is infeasible and the
     /// shortfall problem was solved (then `margin_kg` = m_MECO − this, negative); NaN
     /// otherwise.
@@ -181,6 +185,7 @@ impl RecoverySolution {
             landing_mass_kg: f64::NAN,
             propellant_kg: f64::NAN,
             margin_kg: f64::NAN,
+            tightening_gain_kg: f64::NAN,
             phase_names: vec![],
             phase_durations_s: vec![],
             peak_loads: PeakLoads::nan(),

@@ -22,6 +22,10 @@ pub fn phase_names(strategy: Strategy) -> &'static [&'static str] {
 }
 
 /// JSON has no NaN: serde_json writes it as `null`; read `null` back as NaN.
+fn nan() -> f64 {
+    f64::NAN
+}
+
 fn nan_or_f64<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
@@ -122,6 +126,11 @@ pub struct SolveRecord {
     /// Final scaled KKT residual.
     #[serde(deserialize_with = "nan_or_f64")]
     pub kkt_residual: f64,
+    /// Landing mass gained by the tightened final phase of the optimum (a hundredfold tighter
+    /// KKT tolerance, warm from it: what the first stop left on the table), kg; NaN when not
+    /// measured (no feasible optimum, or the tightened solve did not converge).
+    #[serde(default = "nan", deserialize_with = "nan_or_f64")]
+    pub tightening_gain_kg: f64,
     /// The time history of a solved sample as CSV text (empty when none); not a column of
     /// `solutions.csv`: the batch writes it to `trajectories/<id>.csv` and
     /// `trajectories.parquet`.
@@ -169,6 +178,10 @@ pub struct SolveProfile {
     pub total_s: f64,
 }
 
+/// Columns of `solutions.csv` that a table written before they existed lacks: read when
+/// present, NaN otherwise.
+const OPTIONAL_COLUMNS: [&str; 1] = ["tightening_gain_kg"];
+
 /// Margin differences below this are round-off for [`SolveRecord::better_than`], kg.
 pub const BETTER_TOLERANCE_KG: f64 = 0.01;
 
@@ -201,6 +214,7 @@ impl SolveRecord {
             max_mass_defect_kg: f64::NAN,
             constraint_violation: f64::NAN,
             kkt_residual: f64::NAN,
+            tightening_gain_kg: f64::NAN,
             ..Default::default()
         }
     }
@@ -223,7 +237,11 @@ impl SolveRecord {
             .into_iter()
             .map(|c| c.trim().to_string())
             .collect();
-        let want: Vec<String> = crate::table::split_csv(&Self::csv_header(strategy));
+        // every column but the optional ones (read below when present)
+        let want: Vec<String> = crate::table::split_csv(&Self::csv_header(strategy))
+            .into_iter()
+            .filter(|c| !OPTIONAL_COLUMNS.contains(&c.as_str()))
+            .collect();
         debug_assert_eq!(want.len(), 13 + phase_names(strategy).len() + 18);
         let mut at = Vec::with_capacity(want.len());
         for w in &want {
@@ -307,6 +325,9 @@ impl SolveRecord {
             // carry it as a column
             if let Some(k) = header.iter().position(|h| h == "solve_time_s") {
                 r.solve_time_s = row[k].trim().parse().unwrap_or(f64::NAN);
+            }
+            if let Some(k) = header.iter().position(|h| h == "tightening_gain_kg") {
+                r.tightening_gain_kg = row[k].trim().parse().unwrap_or(f64::NAN);
             }
             out.push(r);
         }
@@ -402,6 +423,7 @@ impl SolveRecord {
                 "max_mass_defect_kg",
                 "constraint_violation",
                 "kkt_residual",
+                "tightening_gain_kg",
             ]
             .iter()
             .map(|s| s.to_string()),
@@ -471,6 +493,7 @@ impl SolveRecord {
             self.max_mass_defect_kg,
             self.constraint_violation,
             self.kkt_residual,
+            self.tightening_gain_kg,
         ] {
             cells.push(num(v));
         }

@@ -345,6 +345,7 @@ pub fn record_of(cfg: &Config, sample: &Sample, sol: &RecoverySolution) -> Solve
     if let Some(s) = &sol.solution {
         r.constraint_violation = s.constraint_violation;
         r.kkt_residual = s.kkt_residual;
+        r.tightening_gain_kg = sol.tightening_gain_kg;
         // re-propagation (SPEC §3): defects, and the peaks between the nodes
         match crate::verify::verify_solution(&sol.phases, s, &Default::default()) {
             Ok(v) => {
