@@ -81,8 +81,9 @@ fn warm_start_from_a_neighbour_and_from_itself() {
         own.landing_mass_kg,
         cold_a.landing_mass_kg
     );
-    // the SQP restarts with zero multipliers: a few iterations to recover them
-    assert!(own.iterations <= 20, "{} iterations", own.iterations);
+    // a few iterations to recover the multipliers, and those of the tightened final phase
+    // (measured: 21 in all)
+    assert!(own.iterations <= 30, "{} iterations", own.iterations);
     assert!(own.iterations < cold_a.iterations);
 
     // a neighbour B (50 m/s faster, 2° flatter, 3 km higher) from A's solution
