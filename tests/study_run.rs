@@ -142,6 +142,17 @@ fn micro_study_runs_resumes_and_maps() {
     let c = mecomap::config::Config::default().constraints;
     let recs = mecomap::study::run::load_records(&drl, mecomap::config::Strategy::Drl).unwrap();
     for r in recs.iter().filter(|r| r.status == "optimal") {
+        // the table records the peaks at the nodes and those of the re-propagated trajectory;
+        // each segment is propagated from its node, so the latter include the former
+        for (node, flown) in [
+            (r.node_max_dynamic_pressure_pa, r.max_dynamic_pressure_pa),
+            (r.node_max_heat_flux_w_m2, r.max_heat_flux_w_m2),
+            (r.node_max_axial_load_g, r.max_axial_load_g),
+            (r.node_max_aoa_deg, r.max_aoa_deg),
+        ] {
+            assert!(node.is_finite() && flown.is_finite(), "{r:?}");
+            assert!(node <= flown * (1.0 + 1e-3), "node {node} > flown {flown}");
+        }
         let excess = 100.0 * r.load_limit_excess(&c, mecomap::config::Strategy::Drl);
         let stated = r
             .reason

@@ -131,6 +131,19 @@ pub struct SolveRecord {
     /// measured (no feasible optimum, or the tightened solve did not converge).
     #[serde(default = "nan", deserialize_with = "nan_or_f64")]
     pub tightening_gain_kg: f64,
+    /// Peak dynamic pressure at the collocation nodes (what the NLP constrained), Pa; the
+    /// `max_*` columns are the peaks of the re-propagated trajectory, between the nodes too.
+    #[serde(default = "nan", deserialize_with = "nan_or_f64")]
+    pub node_max_dynamic_pressure_pa: f64,
+    /// Peak heat flux at the collocation nodes, W/m².
+    #[serde(default = "nan", deserialize_with = "nan_or_f64")]
+    pub node_max_heat_flux_w_m2: f64,
+    /// Peak axial load at the collocation nodes, g0.
+    #[serde(default = "nan", deserialize_with = "nan_or_f64")]
+    pub node_max_axial_load_g: f64,
+    /// Peak angle of attack at the collocation nodes, degrees.
+    #[serde(default = "nan", deserialize_with = "nan_or_f64")]
+    pub node_max_aoa_deg: f64,
     /// The time history of a solved sample as CSV text (empty when none); not a column of
     /// `solutions.csv`: the batch writes it to `trajectories/<id>.csv` and
     /// `trajectories.parquet`.
@@ -180,7 +193,13 @@ pub struct SolveProfile {
 
 /// Columns of `solutions.csv` that a table written before they existed lacks: read when
 /// present, NaN otherwise.
-const OPTIONAL_COLUMNS: [&str; 1] = ["tightening_gain_kg"];
+const OPTIONAL_COLUMNS: [&str; 5] = [
+    "tightening_gain_kg",
+    "node_max_dynamic_pressure_pa",
+    "node_max_heat_flux_w_m2",
+    "node_max_axial_load_g",
+    "node_max_aoa_deg",
+];
 
 /// Margin differences below this are round-off for [`SolveRecord::better_than`], kg.
 pub const BETTER_TOLERANCE_KG: f64 = 0.01;
@@ -215,6 +234,10 @@ impl SolveRecord {
             constraint_violation: f64::NAN,
             kkt_residual: f64::NAN,
             tightening_gain_kg: f64::NAN,
+            node_max_dynamic_pressure_pa: f64::NAN,
+            node_max_heat_flux_w_m2: f64::NAN,
+            node_max_axial_load_g: f64::NAN,
+            node_max_aoa_deg: f64::NAN,
             ..Default::default()
         }
     }
@@ -326,8 +349,17 @@ impl SolveRecord {
             if let Some(k) = header.iter().position(|h| h == "solve_time_s") {
                 r.solve_time_s = row[k].trim().parse().unwrap_or(f64::NAN);
             }
-            if let Some(k) = header.iter().position(|h| h == "tightening_gain_kg") {
-                r.tightening_gain_kg = row[k].trim().parse().unwrap_or(f64::NAN);
+            let optional: [&mut f64; 5] = [
+                &mut r.tightening_gain_kg,
+                &mut r.node_max_dynamic_pressure_pa,
+                &mut r.node_max_heat_flux_w_m2,
+                &mut r.node_max_axial_load_g,
+                &mut r.node_max_aoa_deg,
+            ];
+            for (name, f) in OPTIONAL_COLUMNS.iter().zip(optional) {
+                if let Some(k) = header.iter().position(|h| h == name) {
+                    *f = row[k].trim().parse().unwrap_or(f64::NAN);
+                }
             }
             out.push(r);
         }
@@ -424,6 +456,10 @@ impl SolveRecord {
                 "constraint_violation",
                 "kkt_residual",
                 "tightening_gain_kg",
+                "node_max_dynamic_pressure_pa",
+                "node_max_heat_flux_w_m2",
+                "node_max_axial_load_g",
+                "node_max_aoa_deg",
             ]
             .iter()
             .map(|s| s.to_string()),
@@ -494,6 +530,10 @@ impl SolveRecord {
             self.constraint_violation,
             self.kkt_residual,
             self.tightening_gain_kg,
+            self.node_max_dynamic_pressure_pa,
+            self.node_max_heat_flux_w_m2,
+            self.node_max_axial_load_g,
+            self.node_max_aoa_deg,
         ] {
             cells.push(num(v));
         }

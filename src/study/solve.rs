@@ -323,6 +323,10 @@ pub fn record_of(cfg: &Config, sample: &Sample, sol: &RecoverySolution) -> Solve
     r.max_heat_flux_w_m2 = pk.heat_flux_w_m2;
     r.max_axial_load_g = pk.axial_load_g;
     r.max_aoa_deg = pk.aoa_deg;
+    r.node_max_dynamic_pressure_pa = pk.dynamic_pressure_pa;
+    r.node_max_heat_flux_w_m2 = pk.heat_flux_w_m2;
+    r.node_max_axial_load_g = pk.axial_load_g;
+    r.node_max_aoa_deg = pk.aoa_deg;
     if !sol.feasible && !shortfall {
         // no landing point, no loads: the last iterate of a failed solve is not a trajectory
         r.iterations = sol.iterations as u32;
