@@ -467,3 +467,53 @@ fn study_metadata_feasibility_model_and_failed_point_veto() {
         );
     }
 }
+
+#[test]
+fn query_reads_a_model_with_one_shape_per_input() {
+    // A surrogate with `input_scales` (one ε per input) saved by the library: `query` predicts
+    // what the library predicts (to the printed precision) and meets the LOOCV tolerance.
+    use mecomap::surrogate::{AnisotropicSearch, ModelSpec, OutputInfo, RbfModel, RbfParams};
+    let d = dir("aniso");
+    let (pts, mass) = sample_points();
+    let spec = ModelSpec::from_samples(
+        &[
+            ("velocity_m_s", "m/s"),
+            ("fpa_deg", "deg"),
+            ("altitude_km", "km"),
+        ],
+        OutputInfo::new("landing_mass_kg", "kg"),
+        &pts,
+    )
+    .unwrap();
+    let params = RbfParams::default();
+    let iso = RbfModel::fit(&spec, &pts, &mass, &params).unwrap();
+    let an = RbfModel::fit_anisotropic(
+        &spec,
+        &pts,
+        &mass,
+        &params,
+        iso.epsilon(),
+        &AnisotropicSearch::default(),
+    )
+    .unwrap();
+    assert!(!an.is_isotropic());
+    let p = d.join("aniso.json");
+    mecomap::surrogate::Surrogate::new(an.clone())
+        .save(&p)
+        .unwrap();
+    assert!(model_json(&p)["model"]["input_scales"].is_array());
+    for (v, f, h) in [
+        (1850.0, 32.0, 68.0),
+        (1600.0, 20.0, 60.0),
+        (2100.0, 41.0, 55.0),
+    ] {
+        let q = query_json(&p, v, f, h);
+        let got = q["landing_mass_kg"].as_f64().unwrap();
+        let lib = an.predict(&[v, f, h]).unwrap();
+        assert!((got - lib).abs() <= 1e-6 * lib.abs(), "{got} vs {lib}");
+        assert!(
+            (got - truth_kg(v, f, h)).abs() < TOL_KG,
+            "at ({v}, {f}, {h})"
+        );
+    }
+}

@@ -149,3 +149,79 @@ fn fingerprint_covers_model_files_and_matches_the_paper_folders() {
     assert!(format!("{err:#}").contains("trimmed_table"), "{err:#}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue #19 item 0: the study fit makes the isotropic surrogate and, from its optimum, the
+/// one with a shape parameter per input; it reports both, keeps the anisotropic one only when
+/// its LOOCV RMSE is lower, and the unprefixed figures and the saved model are the kept fit's.
+#[test]
+fn fit_reports_isotropic_and_anisotropic_shapes_and_keeps_the_better_loocv() {
+    let mut cfg = quick_cfg();
+    cfg.sampling.rtls.lhs_samples = 40;
+    cfg.sampling.rtls.test_points = 10;
+    let d = StudyDesign::from_config(&cfg, Strategy::Rtls).unwrap();
+    let mut recs = records(&d, &[]);
+    // A field much sharper in velocity than in the other inputs.
+    for r in &mut recs {
+        let z = (r.velocity_m_s - 1400.0) / 600.0;
+        r.margin_kg = 200.0 * (5.0 * z).sin() + 0.5 * (r.fpa_deg - 70.0) + 0.1 * r.third;
+    }
+    let (s, rep) = fit_study(&cfg, &d, &recs, &RbfParams::default()).unwrap();
+    let an_loocv = rep.anisotropic_loocv_rmse_kg.expect("anisotropic fit made");
+    let an_test = rep.anisotropic_test_rmse_kg.unwrap();
+    let scales = rep.anisotropic_input_scales.clone().unwrap();
+    let eps = rep.anisotropic_epsilon.unwrap();
+    assert_eq!(scales.len(), 3);
+    assert_eq!(scales[0], 1.0);
+    let per_input = rep.anisotropic_epsilon_per_input.clone().unwrap();
+    for (e, s) in per_input.iter().zip(&scales) {
+        assert!((e - eps * s).abs() <= 1e-12 * e.abs());
+    }
+    assert!(rep.isotropic_loocv_rmse_kg.is_finite() && rep.isotropic_test_rmse_kg.is_finite());
+    let kept_aniso = an_loocv < rep.isotropic_loocv_rmse_kg;
+    assert_eq!(
+        rep.shape_kept,
+        if kept_aniso {
+            "anisotropic"
+        } else {
+            "isotropic"
+        }
+    );
+    assert!(kept_aniso, "{rep:?}");
+    assert_eq!(rep.loocv_rmse_kg, an_loocv);
+    assert_eq!(rep.test_rmse_kg, an_test);
+    assert_eq!(rep.epsilon, eps);
+    assert_eq!(rep.input_scales, scales);
+    assert_eq!(s.model().input_scales(), scales.as_slice());
+    assert_eq!(s.model().validation().unwrap().rmse, an_test);
+    // fit.json keeps its keys and adds both fits.
+    let v = serde_json::to_value(&rep).unwrap();
+    for k in [
+        "epsilon",
+        "loocv_rmse_kg",
+        "test_rmse_kg",
+        "test_max_error_kg",
+        "condition_number",
+        "nugget",
+        "per_part_test_rmse_kg",
+        "shape_kept",
+        "input_scales",
+        "isotropic_epsilon",
+        "isotropic_loocv_rmse_kg",
+        "isotropic_test_rmse_kg",
+        "anisotropic_epsilon",
+        "anisotropic_input_scales",
+        "anisotropic_epsilon_per_input",
+        "anisotropic_loocv_rmse_kg",
+        "anisotropic_test_rmse_kg",
+    ] {
+        assert!(v.get(k).is_some(), "fit.json lacks `{k}`");
+    }
+    let summary = rep.shape_summary();
+    assert!(summary.contains("isotropic:") && summary.contains("kept: anisotropic"));
+    // A fixed ε is fitted isotropic only.
+    let (s, rep) = fit_study(&cfg, &d, &recs, &RbfParams::fixed(2.0)).unwrap();
+    assert!(rep.anisotropic_loocv_rmse_kg.is_none());
+    assert_eq!(rep.shape_kept, "isotropic");
+    assert!(s.model().is_isotropic());
+    assert_eq!(rep.loocv_rmse_kg, rep.isotropic_loocv_rmse_kg);
+}

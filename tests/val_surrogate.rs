@@ -4,8 +4,8 @@
 //! held-out points, the interpolation property, and corrupted `surrogate.json` files.
 
 use mecomap::surrogate::{
-    rippa_loo_errors, validate, InputAxis, ModelSpec, OutputInfo, PolynomialTail, RbfModel,
-    RbfParams, ShapeSelection, SolverKind, Surrogate, SurrogateError,
+    rippa_loo_errors, validate, AnisotropicSearch, InputAxis, ModelSpec, OutputInfo,
+    PolynomialTail, RbfModel, RbfParams, ShapeSelection, SolverKind, Surrogate, SurrogateError,
 };
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -434,4 +434,231 @@ fn val_load_rejects_corrupted_surrogate_json() {
         other => panic!("expected Io error, got {other:?}"),
     }
     std::fs::remove_dir_all(good.parent().unwrap()).ok();
+}
+
+/// 2-D unit domain for the anisotropic tests.
+fn spec2() -> ModelSpec {
+    ModelSpec::from_domain(
+        vec![
+            InputAxis::new("x1", "-", 0.0, 1.0).unwrap(),
+            InputAxis::new("x2", "-", 0.0, 1.0).unwrap(),
+        ],
+        OutputInfo::new("f", "-"),
+    )
+}
+
+/// An analytic anisotropic function: oscillating in x₁, nearly linear in x₂.
+fn aniso_field(p: &[f64]) -> f64 {
+    (6.0 * p[0]).sin() + 0.1 * p[1]
+}
+
+/// Points and their values.
+type Set = (Vec<Vec<f64>>, Vec<f64>);
+
+/// Seeded design: `n` LHS points plus the 4 corners, and 500 held-out uniform points.
+fn aniso_design(n: usize, seed: u64) -> (Set, Set) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut pts = lhs_unit(n, 2, &mut rng);
+    pts.extend([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]].map(|c| c.to_vec()));
+    let vals = pts.iter().map(|p| aniso_field(p)).collect();
+    let test = uniform_unit(500, 2, &mut rng);
+    let truth = test.iter().map(|p| aniso_field(p)).collect();
+    ((pts, vals), (test, truth))
+}
+
+/// Independent evaluation of the anisotropic Gaussian RBF from the model's public parts:
+/// `Σ_i w_i exp(−ε² Σ_a (s_a (z_a − z_ia))²)` (no tail), library `exp`.
+fn hand_eval(m: &RbfModel, x: &[f64]) -> f64 {
+    let z: Vec<f64> = x
+        .iter()
+        .zip(m.inputs())
+        .map(|(v, a)| a.normalise(*v))
+        .collect();
+    (0..m.n_centres())
+        .map(|i| {
+            let r2: f64 = z
+                .iter()
+                .zip(m.centre_normalised(i))
+                .zip(m.input_scales())
+                .map(|((a, b), s)| (s * (a - b)).powi(2))
+                .sum();
+            m.weights()[i] * (-(m.epsilon() * m.epsilon()) * r2).exp()
+        })
+        .sum()
+}
+
+#[test]
+fn val_anisotropic_shape_beats_isotropic_on_anisotropic_function() {
+    // f(x) = sin(6 x₁) + 0.1 x₂ on [0, 1]²: the isotropic ε must resolve the oscillation in
+    // x₁ and therefore interpolates the almost linear x₂ direction with needlessly narrow
+    // kernels; one ε per input does not have to. Reference: the analytic function on 500
+    // held-out uniform points. Requirement: held-out RMSE of the anisotropic LOOCV fit at most
+    // 1/3 of the isotropic one on each of three seeded designs (60 LHS points + 4 corners).
+    for seed in [51u64, 52, 53] {
+        let s = spec2();
+        let ((pts, vals), (test, truth)) = aniso_design(60, seed);
+        let params = RbfParams::default();
+        let iso = RbfModel::fit(&s, &pts, &vals, &params).unwrap();
+        let an = RbfModel::fit_anisotropic(
+            &s,
+            &pts,
+            &vals,
+            &params,
+            iso.epsilon(),
+            &AnisotropicSearch::default(),
+        )
+        .unwrap();
+        let ri = validate(&iso, &test, &truth).unwrap().rmse;
+        let ra = validate(&an, &test, &truth).unwrap().rmse;
+        eprintln!(
+            "seed {seed}: isotropic ε = {:.3}, LOOCV {:.3e}, held-out {ri:.3e}; anisotropic \
+             ε = {:.3}, scales {:?}, LOOCV {:.3e}, held-out {ra:.3e} (ratio {:.3}), {} \
+             candidates ({} rejected), κ₁ = {:.2e}",
+            iso.epsilon(),
+            iso.fit_info().loocv_rmse,
+            an.epsilon(),
+            an.input_scales(),
+            an.fit_info().loocv_rmse,
+            ra / ri,
+            an.fit_info().candidates_evaluated,
+            an.fit_info().candidates_rejected,
+            an.fit_info().condition_number,
+        );
+        assert_eq!(
+            an.fit_info().shape_selection,
+            ShapeSelection::LoocvAnisotropic
+        );
+        assert!(an.fit_info().loocv_rmse < iso.fit_info().loocv_rmse);
+        assert!(an.fit_info().condition_number <= params.max_condition);
+        assert_eq!(an.input_scales()[0], 1.0);
+        assert!(an.input_scales()[1] < 1.0, "x₂ gets the flatter kernel");
+        assert!(3.0 * ra <= ri, "seed {seed}: {ra:e} vs isotropic {ri:e}");
+        // The model evaluates the kernel of its parts: fast path vs an independent sum, to
+        // 1e-12 × Σ|w| (2e-15 relative accuracy of the fast exp, summed over the terms).
+        let sum_w: f64 = an.weights().iter().map(|w| w.abs()).sum();
+        for p in test.iter().take(50) {
+            let (fast, slow) = (an.predict(p).unwrap(), hand_eval(&an, p));
+            assert!((fast - slow).abs() <= 1e-12 * sum_w, "{fast} vs {slow}");
+        }
+    }
+}
+
+#[test]
+fn val_unit_input_scales_reproduce_isotropic_model_exactly() {
+    // s = 1: `fit_scaled` with unit scales gives the isotropic model, bit for bit (same
+    // weights, same ε, same predictions), for LOOCV and fixed ε, with and without a tail.
+    let s = spec2();
+    let ((pts, vals), (test, _)) = aniso_design(40, 61);
+    for params in [
+        RbfParams::default(),
+        RbfParams::fixed(2.5),
+        RbfParams {
+            tail: PolynomialTail::Linear,
+            ..RbfParams::default()
+        },
+    ] {
+        let iso = RbfModel::fit(&s, &pts, &vals, &params).unwrap();
+        let one = RbfModel::fit_scaled(&s, &pts, &vals, &params, &[1.0, 1.0]).unwrap();
+        assert_eq!(one, iso);
+        assert!(one.is_isotropic());
+        for p in &test {
+            assert_eq!(
+                one.predict(p).unwrap().to_bits(),
+                iso.predict(p).unwrap().to_bits()
+            );
+        }
+    }
+    // Independent check of the scaled kernel: scales (1, s₂) equal the isotropic kernel on the
+    // x₂ axis stretched by s₂ (normalisation bounds [0, 1/s₂]); same fixed ε, tolerance
+    // 1e-9 (rounding of the two normalisations through a system with κ₁ ≤ 1e12).
+    let s2 = 0.3;
+    let stretched = ModelSpec::from_domain(
+        vec![
+            InputAxis::new("x1", "-", 0.0, 1.0).unwrap(),
+            InputAxis::new("x2", "-", 0.0, 1.0 / s2).unwrap(),
+        ],
+        OutputInfo::new("f", "-"),
+    );
+    let params = RbfParams::fixed(3.0);
+    let scaled = RbfModel::fit_scaled(&s, &pts, &vals, &params, &[1.0, s2]).unwrap();
+    let reference = RbfModel::fit(&stretched, &pts, &vals, &params).unwrap();
+    assert_eq!(scaled.fit_info().nugget, 0.0);
+    assert_eq!(reference.fit_info().nugget, 0.0);
+    for p in &test {
+        let (a, b) = (scaled.predict(p).unwrap(), reference.predict(p).unwrap());
+        assert!((a - b).abs() <= 1e-9, "{a} vs {b}");
+    }
+    assert!(RbfModel::fit_scaled(&s, &pts, &vals, &params, &[1.0, 0.0]).is_err());
+    assert!(RbfModel::fit_scaled(&s, &pts, &vals, &params, &[1.0]).is_err());
+}
+
+#[test]
+fn val_input_scales_round_trip_through_surrogate_json() {
+    // Reference: the in-memory model. `input_scales` is written for an anisotropic model and
+    // read back exactly (model equality, bit-identical predictions); it is absent for an
+    // isotropic one; wrong lengths and non-positive scales are refused with the field named.
+    let s = spec2();
+    let ((pts, vals), (test, _)) = aniso_design(40, 71);
+    let params = RbfParams::default();
+    let iso = RbfModel::fit(&s, &pts, &vals, &params).unwrap();
+    let an = RbfModel::fit_anisotropic(
+        &s,
+        &pts,
+        &vals,
+        &params,
+        iso.epsilon(),
+        &AnisotropicSearch::default(),
+    )
+    .unwrap();
+    assert!(!an.is_isotropic());
+    let json = Surrogate::new(an.clone()).to_json();
+    assert!(json.contains("\"input_scales\""));
+    assert!(!Surrogate::new(iso).to_json().contains("input_scales"));
+    let back = Surrogate::from_json_str(&json, "mem").unwrap();
+    assert_eq!(back.model(), &an);
+    for p in &test {
+        assert_eq!(
+            back.model().predict(p).unwrap().to_bits(),
+            an.predict(p).unwrap().to_bits()
+        );
+    }
+    let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    v["model"]["input_scales"] = serde_json::json!([1.0]);
+    let e = Surrogate::from_json_str(&v.to_string(), "x.json")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("x.json") && e.contains("input scales"), "{e}");
+    v["model"]["input_scales"] = serde_json::json!([1.0, -2.0]);
+    let e = Surrogate::from_json_str(&v.to_string(), "x.json")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("input scale 1"), "{e}");
+}
+
+#[test]
+fn val_surrogate_json_without_input_scales_loads_isotropic() {
+    // The committed paper surrogates were written without `input_scales`. They load as
+    // isotropic models, predict the isotropic Gaussian sum of their stored parts (independent
+    // evaluation, tolerance 1e-12 × Σ|w|), and are written back byte for byte.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for study in ["rtls", "drl"] {
+        let path = root
+            .join("results/paper")
+            .join(study)
+            .join("surrogate.json");
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(!text.contains("input_scales"), "{}", path.display());
+        let s = Surrogate::load(&path).unwrap();
+        let m = s.model();
+        assert!(m.is_isotropic());
+        assert_eq!(m.input_scales(), vec![1.0; m.dims()].as_slice());
+        let sum_w: f64 = m.weights().iter().map(|w| w.abs()).sum();
+        for i in (0..m.n_centres()).step_by(7) {
+            let mut x = m.centre(i);
+            x[0] += 0.01 * (m.inputs()[0].hi - m.inputs()[0].lo);
+            let (fast, slow) = (m.predict(&x).unwrap(), hand_eval(m, &x));
+            assert!((fast - slow).abs() <= 1e-12 * sum_w, "{fast} vs {slow}");
+        }
+        assert_eq!(s.to_json() + "\n", text, "{} rewritten", path.display());
+    }
 }

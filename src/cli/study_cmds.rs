@@ -213,6 +213,7 @@ pub fn fit_study_cmd(dir: &Path) -> Result<()> {
         rep.test_max_error_kg,
         dir.join(crate::study::run::SURROGATE_FILE).display()
     );
+    println!("{}", rep.shape_summary());
     Ok(())
 }
 

@@ -21,7 +21,8 @@
 
 use crate::config::{Config, Strategy};
 use crate::surrogate::{
-    validate, InputAxis, ModelSpec, OutputInfo, RbfModel, RbfParams, Surrogate, ValidationMetrics,
+    validate, AnisotropicSearch, InputAxis, ModelSpec, OutputInfo, RbfModel, RbfParams, Shape,
+    Surrogate, ValidationMetrics,
 };
 use mecomap_sampling::PointKind;
 
@@ -54,6 +55,82 @@ pub struct FitReport {
     pub nugget: f64,
     /// DRL only: test RMSE with one surrogate per domain part, kg.
     pub per_part_test_rmse_kg: Option<f64>,
+    /// Per-input scales `s_a` of the kept model (all 1 when isotropic; input `a` has shape
+    /// parameter `epsilon · s_a`).
+    pub input_scales: Vec<f64>,
+    /// Which fit is kept: `"isotropic"` or `"anisotropic"`.
+    pub shape_kept: String,
+    /// Isotropic fit: ε.
+    pub isotropic_epsilon: f64,
+    /// Isotropic fit: LOOCV RMSE, kg.
+    pub isotropic_loocv_rmse_kg: f64,
+    /// Isotropic fit: test RMSE, kg (NaN without test points).
+    pub isotropic_test_rmse_kg: f64,
+    /// Anisotropic fit: ε of the first input (`None` when not fitted: fixed ε or no admissible
+    /// candidate).
+    pub anisotropic_epsilon: Option<f64>,
+    /// Anisotropic fit: per-input scales `s_a` (`s_1 = 1`).
+    pub anisotropic_input_scales: Option<Vec<f64>>,
+    /// Anisotropic fit: per-input shape parameters `ε s_a`.
+    pub anisotropic_epsilon_per_input: Option<Vec<f64>>,
+    /// Anisotropic fit: LOOCV RMSE, kg.
+    pub anisotropic_loocv_rmse_kg: Option<f64>,
+    /// Anisotropic fit: test RMSE, kg.
+    pub anisotropic_test_rmse_kg: Option<f64>,
+}
+
+impl FitReport {
+    /// Two lines comparing the isotropic and anisotropic fits, and which one is kept.
+    pub fn shape_summary(&self) -> String {
+        let iso = format!(
+            "isotropic:   ε = {:.3}, LOOCV RMSE {:.3} kg, test RMSE {:.3} kg",
+            self.isotropic_epsilon, self.isotropic_loocv_rmse_kg, self.isotropic_test_rmse_kg
+        );
+        let an = match (
+            &self.anisotropic_epsilon_per_input,
+            self.anisotropic_loocv_rmse_kg,
+            self.anisotropic_test_rmse_kg,
+        ) {
+            (Some(e), Some(l), Some(t)) => {
+                let e: Vec<String> = e.iter().map(|v| format!("{v:.3}")).collect();
+                format!(
+                    "anisotropic: ε per input = [{}], LOOCV RMSE {l:.3} kg, test RMSE {t:.3} kg",
+                    e.join(", ")
+                )
+            }
+            _ => "anisotropic: not fitted".to_string(),
+        };
+        format!("{iso}\n{an}\nkept: {}", self.shape_kept)
+    }
+}
+
+/// A fitted model with its held-out metrics.
+struct Candidate {
+    model: RbfModel,
+    metrics: Option<ValidationMetrics>,
+}
+
+impl Candidate {
+    fn new(
+        model: RbfModel,
+        test_pts: &[Vec<f64>],
+        test_vals: &[f64],
+    ) -> crate::surrogate::Result<Self> {
+        let metrics = if test_pts.is_empty() {
+            None
+        } else {
+            Some(validate(&model, test_pts, test_vals)?)
+        };
+        Ok(Self { model, metrics })
+    }
+
+    fn test_rmse(&self) -> f64 {
+        self.metrics.as_ref().map_or(f64::NAN, |m| m.rmse)
+    }
+
+    fn loocv(&self) -> f64 {
+        self.model.fit_info().loocv_rmse
+    }
 }
 
 /// Errors of the study fit.
@@ -142,13 +219,25 @@ pub fn fit_study(
         });
     }
     let spec = ModelSpec::from_domain(inputs_of(design), OutputInfo::new("landing_mass_kg", "kg"));
-    let mut model = RbfModel::fit(&spec, &pts, &vals, params).map_err(err)?;
-    let metrics: Option<ValidationMetrics> = if test_pts.is_empty() {
-        None
-    } else {
-        Some(validate(&model, &test_pts, &test_vals).map_err(err)?)
+    let iso = RbfModel::fit(&spec, &pts, &vals, params).map_err(err)?;
+    let iso = Candidate::new(iso, &test_pts, &test_vals).map_err(err)?;
+    // The anisotropic alternative from the isotropic optimum; without an admissible candidate
+    // the isotropic fit stands.
+    let aniso = match params.shape {
+        Shape::Loocv(_) => RbfModel::fit_anisotropic(
+            &spec,
+            &pts,
+            &vals,
+            params,
+            iso.model.epsilon(),
+            &AnisotropicSearch::default(),
+        )
+        .ok()
+        .map(|m| Candidate::new(m, &test_pts, &test_vals))
+        .transpose()
+        .map_err(err)?,
+        Shape::Fixed(_) => None,
     };
-    model.set_validation(metrics.clone());
 
     // DRL: the per-part alternative, for the record.
     let per_part_test_rmse_kg = if design.parts.len() > 1 && !test_pts.is_empty() {
@@ -157,6 +246,19 @@ pub fn fit_study(
         None
     };
 
+    let keep_aniso = aniso.as_ref().is_some_and(|a| a.loocv() < iso.loocv());
+    let (iso_eps, iso_loocv, iso_test) = (iso.model.epsilon(), iso.loocv(), iso.test_rmse());
+    let an = aniso.as_ref();
+    let an_scales = an.map(|a| a.model.input_scales().to_vec());
+    let an_eps = an.map(|a| a.model.epsilon());
+    let an_loocv = an.map(Candidate::loocv);
+    let an_test = an.map(Candidate::test_rmse);
+    let kept = match aniso {
+        Some(a) if keep_aniso => a,
+        _ => iso,
+    };
+    let Candidate { mut model, metrics } = kept;
+    model.set_validation(metrics.clone());
     let info = model.fit_info().clone();
     let report = FitReport {
         strategy,
@@ -171,6 +273,24 @@ pub fn fit_study(
         condition_number: info.condition_number,
         nugget: info.nugget,
         per_part_test_rmse_kg,
+        input_scales: model.input_scales().to_vec(),
+        shape_kept: if keep_aniso {
+            "anisotropic"
+        } else {
+            "isotropic"
+        }
+        .to_string(),
+        isotropic_epsilon: iso_eps,
+        isotropic_loocv_rmse_kg: iso_loocv,
+        isotropic_test_rmse_kg: iso_test,
+        anisotropic_epsilon: an_eps,
+        anisotropic_epsilon_per_input: an_scales
+            .as_ref()
+            .zip(an_eps)
+            .map(|(s, e)| s.iter().map(|v| e * v).collect()),
+        anisotropic_input_scales: an_scales,
+        anisotropic_loocv_rmse_kg: an_loocv,
+        anisotropic_test_rmse_kg: an_test,
     };
     let mut s = Surrogate::new(model);
     let md = s.metadata_mut();

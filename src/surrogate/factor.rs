@@ -1,7 +1,8 @@
 //! The interpolation system of a Gaussian RBF fit and its factorisation.
 //!
-//! `A w = y` with `A_ij = φ(‖z_i − z_j‖) + λ δ_ij`, `φ(r) = exp(−(ε r)²)` (seed 001 eq. 7; nugget
-//! `λ = 0` unless needed), solved by Cholesky (`A` is symmetric positive definite for distinct
+//! `A w = y` with `A_ij = φ(‖S(z_i − z_j)‖) + λ δ_ij`, `φ(r) = exp(−(ε r)²)` (seed 001 eq. 7; nugget
+//! `λ = 0` unless needed; `S = diag(s_1..s_d)` the per-input scales, `S = I` for the isotropic
+//! kernel, applied as kernel coordinates `s_a z_a` before every distance), solved by Cholesky (`A` is symmetric positive definite for distinct
 //! centres); with a polynomial tail the augmented system `[A P; Pᵀ 0][w; c] = [y; 0]` is solved
 //! by LU with partial pivoting (Fasshauer, *Meshfree Approximation Methods with MATLAB*, 2007,
 //! ch. 6). The explicit inverse gives the exact 1-norm condition number `κ₁ = ‖M‖₁ ‖M⁻¹‖₁` and
@@ -17,6 +18,10 @@ use faer::{Mat, Side};
 pub(crate) struct Prepared {
     /// Row-major `n × d` normalised centres.
     pub z: Vec<f64>,
+    /// Row-major `n × d` kernel coordinates `s_a z_a` (equal to `z` for unit scales).
+    pub zk: Vec<f64>,
+    /// Per-input scales `s_a > 0` of the kernel coordinates.
+    pub scales: Vec<f64>,
     /// Number of inputs.
     pub d: usize,
     /// Outputs.
@@ -31,6 +36,14 @@ impl Prepared {
     /// Number of samples.
     pub fn n(&self) -> usize {
         self.y.len()
+    }
+
+    /// Sets the per-input scales (`scales.len() == d`, all finite and > 0, checked by the
+    /// caller) and recomputes the kernel coordinates.
+    pub fn set_scales(&mut self, scales: &[f64]) {
+        debug_assert_eq!(scales.len(), self.d);
+        self.scales = scales.to_vec();
+        self.zk = scale_rows(&self.z, scales);
     }
 
     /// Validates and normalises the training data; with `exclude_corners`, samples at a
@@ -82,6 +95,8 @@ impl Prepared {
             scored.fill(true);
         }
         Ok(Self {
+            zk: z.clone(),
+            scales: vec![1.0; d],
             z,
             d,
             y: values.to_vec(),
@@ -89,6 +104,13 @@ impl Prepared {
             scored,
         })
     }
+}
+
+/// Kernel coordinates `s_a z_a` of row-major `n × d` points `z`.
+pub(crate) fn scale_rows(z: &[f64], scales: &[f64]) -> Vec<f64> {
+    z.chunks_exact(scales.len())
+        .flat_map(|row| row.iter().zip(scales).map(|(v, s)| v * s))
+        .collect()
 }
 
 /// Result of one factorisation of the (augmented) system at one ε and nugget.
@@ -148,12 +170,15 @@ pub(crate) fn factorise(
     let m = data.tail.n_terms(d);
     let size = n + m;
     let z = &data.z;
+    let zk = &data.zk;
     let mut mat = Mat::<f64>::zeros(size, size);
     let e2 = epsilon * epsilon;
     for i in 0..n {
         mat[(i, i)] = 1.0 + nugget;
         for j in 0..i {
-            let r2: f64 = (0..d).map(|a| (z[i * d + a] - z[j * d + a]).powi(2)).sum();
+            let r2: f64 = (0..d)
+                .map(|a| (zk[i * d + a] - zk[j * d + a]).powi(2))
+                .sum();
             let v = (-e2 * r2).exp();
             mat[(i, j)] = v;
             mat[(j, i)] = v;

@@ -35,6 +35,14 @@
 //! reported in [`FitInfo::nugget`], and then the model reproduces its samples only to
 //! `|y_i − f(z_i)| = λ |w_i|`.
 //!
+//! # One shape parameter per input
+//!
+//! [`RbfModel::fit_anisotropic`] fits `φ(‖S(z − z_i)‖)`, `S = diag(s_1..s_d)`, `s_1 = 1`: the
+//! normalised coordinates are multiplied by `s_a` before every distance (centres and query
+//! points alike), so the shape parameter of input `a` is `ε s_a`; `(ε, s)` minimise the same
+//! Rippa LOOCV cost by a compass search in `log ε_a` from the isotropic optimum ([`aniso`]).
+//! Unit scales are the isotropic model bit for bit ([`RbfModel::fit_scaled`]).
+//!
 //! # Use
 //!
 //! ```
@@ -67,10 +75,13 @@
 //! - [`rbf`]: the model type, fitting, evaluation API and held-out validation;
 //! - `kernel` (private): the vectorised kernel sum and its fast `exp`;
 //! - [`loocv`]: Rippa's LOOCV errors and the search in log ε;
+//! - [`aniso`]: one shape parameter per input, `φ(‖S(z − z_i)‖)` with `S = diag(s_a)`, by a
+//!   LOOCV compass search from the isotropic optimum;
 //! - [`validation`]: held-out metrics (RMSE, max error, R²);
 //! - [`persist`]: the versioned `surrogate.json` schema (v1);
 //! - [`mod@bench`]: evaluation-throughput benchmark.
 
+pub mod aniso;
 pub mod bench;
 mod factor;
 mod kernel;
@@ -85,8 +96,8 @@ pub use loocv::{rippa_loo_errors, shape_scan, ShapeCandidate};
 pub use persist::{FeasibilityModel, Surrogate, SCHEMA_NAME, SCHEMA_VERSION};
 pub use rbf::{validate, Evaluator, RbfModel};
 pub use spec::{
-    FitInfo, InputAxis, ModelSpec, Normalisation, OutputInfo, PolynomialTail, RbfParams, Shape,
-    ShapeSearch, ShapeSelection, SolverKind,
+    AnisotropicSearch, FitInfo, InputAxis, ModelSpec, Normalisation, OutputInfo, PolynomialTail,
+    RbfParams, Shape, ShapeSearch, ShapeSelection, SolverKind,
 };
 pub use validation::ValidationMetrics;
 

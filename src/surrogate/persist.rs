@@ -7,6 +7,8 @@
 //!   "model": {
 //!     "kernel": "gaussian",                  // φ(r) = exp(−(ε r)²)
 //!     "epsilon": 3.2,                        // in normalised units
+//!     "input_scales": [1.0, 0.4, 2.1],       // optional: s_a of φ(‖S(z − z_i)‖), one per
+//!                                            // input; absent = all 1 (isotropic)
 //!     "inputs": [ {"name": "velocity_m_s", "unit": "m/s", "lo": 1400.0, "hi": 2400.0}, … ],
 //!     "normalisation": "domain" | "samples", // where lo/hi come from; z = (x − lo)/(hi − lo)
 //!     "output": {"name": "landing_mass_kg", "unit": "kg"},
@@ -29,7 +31,8 @@
 //! Loading checks, in order: the file can be read; it is complete JSON; `schema` and
 //! `schema_version` are known (checked before the body, so a future version is reported as
 //! such and not as a missing field); every field is present with the right type and no unknown
-//! field; lengths agree (weights = centres, coordinates = inputs, coefficients = tail terms);
+//! field; lengths agree (weights = centres, coordinates = inputs, coefficients = tail terms,
+//! input scales = inputs, each finite and > 0);
 //! all numbers are finite; bounds have `lo < hi`; input names are unique; the feasibility
 //! model has the same inputs. Every failure names the file and what is wrong.
 
@@ -62,6 +65,9 @@ struct FileV1 {
 struct ModelV1 {
     kernel: String,
     epsilon: f64,
+    /// Per-input scales; written only when one differs from 1, read as all 1 when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    input_scales: Option<Vec<f64>>,
     inputs: Vec<InputAxis>,
     normalisation: Normalisation,
     output: OutputInfo,
@@ -88,6 +94,7 @@ impl ModelV1 {
         Self {
             kernel: KERNEL.to_string(),
             epsilon: p.epsilon,
+            input_scales: (!m.is_isotropic()).then_some(p.input_scales),
             inputs: p.inputs,
             normalisation: p.normalisation,
             output: p.output,
@@ -109,7 +116,9 @@ impl ModelV1 {
         }
         let tail =
             PolynomialTail::from_degree(self.polynomial_degree).map_err(|e| e.to_string())?;
+        let d = self.inputs.len();
         RbfModel::from_parts(ModelParts {
+            input_scales: self.input_scales.unwrap_or_else(|| vec![1.0; d]),
             inputs: self.inputs,
             output: self.output,
             normalisation: self.normalisation,

@@ -1,8 +1,10 @@
 //! Gaussian RBF kernel, interpolation system, fitting and fast evaluation.
 //!
 //! - Kernel: `φ(r) = exp(−(ε r)²)` on normalised inputs `z_a = (x_a − lo_a)/(hi_a − lo_a)`
-//!   (seed 001 eq. 6 with the Gaussian of SPEC §4).
-//! - System: `A w = y` with `A_ij = φ(‖z_i − z_j‖) + λ δ_ij` (seed 001 eq. 7; nugget `λ = 0`
+//!   (seed 001 eq. 6 with the Gaussian of SPEC §4), at `r = ‖S(z − z_i)‖` with per-input
+//!   scales `S = diag(s_a)` (all 1 for the isotropic kernel; [`super::aniso`]): the kernel
+//!   coordinates `s_a z_a` are formed before every distance, for centres and query points.
+//! - System: `A w = y` with `A_ij = φ(‖S(z_i − z_j)‖) + λ δ_ij` (seed 001 eq. 7; nugget `λ = 0`
 //!   unless needed), solved by Cholesky (`A` is symmetric positive definite for distinct
 //!   centres); with a polynomial tail of degree 0 (`p = c₀`) or 1 (`p = c₀ + Σ c_a z_a`) the
 //!   augmented system `[A P; Pᵀ 0][w; c] = [y; 0]` is solved by LU with partial pivoting
@@ -13,11 +15,11 @@
 //!   private `kernel` module (branch-free polynomial `exp`, relative error ≲ 2e-15); no
 //!   allocation per point ([`Evaluator`], [`RbfModel::predict_batch`]).
 
-use super::factor::{factorise_with_nugget, Prepared};
+use super::factor::{factorise_with_nugget, scale_rows, Factorised, Prepared};
 use super::kernel::{self, gaussian_kernel, SimdLevel};
 use super::spec::{
-    check_points, check_values, FitInfo, InputAxis, ModelSpec, Normalisation, OutputInfo,
-    PolynomialTail, RbfParams, Shape, ShapeSelection,
+    check_points, check_scales, check_values, AnisotropicSearch, FitInfo, InputAxis, ModelSpec,
+    Normalisation, OutputInfo, PolynomialTail, RbfParams, Shape, ShapeSelection,
 };
 use super::validation::ValidationMetrics;
 use super::{Result, SurrogateError};
@@ -37,6 +39,8 @@ pub struct RbfModel {
     tail: PolynomialTail,
     tail_coefficients: Vec<f64>,
     epsilon: f64,
+    /// Per-input scales `s_a` of the kernel coordinates (all 1 for the isotropic kernel).
+    input_scales: Vec<f64>,
     fit: FitInfo,
     validation: Option<ValidationMetrics>,
 }
@@ -52,13 +56,14 @@ pub(crate) struct ModelParts {
     pub tail: PolynomialTail,
     pub tail_coefficients: Vec<f64>,
     pub epsilon: f64,
+    pub input_scales: Vec<f64>,
     pub fit: FitInfo,
     pub validation: Option<ValidationMetrics>,
 }
 
 impl RbfModel {
-    /// Fits the surrogate to `points` (physical units, one `Vec` of `spec.inputs.len()` values
-    /// per sample) and `values` (output units).
+    /// Fits the isotropic surrogate (unit input scales) to `points` (physical units, one `Vec`
+    /// of `spec.inputs.len()` values per sample) and `values` (output units).
     ///
     /// Errors on empty, non-finite or mis-shaped data, duplicate centres, bad parameters, or
     /// when no admissible system is found.
@@ -68,14 +73,32 @@ impl RbfModel {
         values: &[f64],
         params: &RbfParams,
     ) -> Result<Self> {
+        Self::fit_scaled(spec, points, values, params, &vec![1.0; spec.inputs.len()])
+    }
+
+    /// Fits the surrogate with given per-input scales `s_a` (kernel `φ(‖S(z − z_i)‖)`,
+    /// `S = diag(scales)`); ε is fixed or chosen by LOOCV as in [`Self::fit`]. Unit scales give
+    /// the isotropic model of [`Self::fit`], bit for bit.
+    pub fn fit_scaled(
+        spec: &ModelSpec,
+        points: &[Vec<f64>],
+        values: &[f64],
+        params: &RbfParams,
+        scales: &[f64],
+    ) -> Result<Self> {
         params.check()?;
-        let data = Prepared::new(
+        let mut data = Prepared::new(
             spec,
             points,
             values,
             params.tail,
             params.exclude_corners_from_loocv,
         )?;
+        check_scales(scales, data.d).map_err(|reason| SurrogateError::BadOption {
+            option: "input scales",
+            reason,
+        })?;
+        data.set_scales(scales);
         let (fact, selection, evaluated, rejected) = match &params.shape {
             Shape::Fixed(eps) => {
                 let f = factorise_with_nugget(&data, *eps, params).map_err(|reason| {
@@ -91,6 +114,60 @@ impl RbfModel {
                 (out.best, ShapeSelection::Loocv, out.evaluated, out.rejected)
             }
         };
+        Ok(Self::assemble(
+            spec, params, data, fact, selection, evaluated, rejected,
+        ))
+    }
+
+    /// Fits one shape parameter per input by LOOCV: a compass search over `log₁₀ ε_a` from
+    /// `ε_a = start_epsilon` (the isotropic optimum, [`Self::fit`]), see [`super::aniso`]. The
+    /// model stores `ε = ε_1` and the scales `s_a = ε_a / ε_1` (`s_1 = 1`). Its LOOCV RMSE is
+    /// at most that of the start point when the start point is admissible.
+    pub fn fit_anisotropic(
+        spec: &ModelSpec,
+        points: &[Vec<f64>],
+        values: &[f64],
+        params: &RbfParams,
+        start_epsilon: f64,
+        search: &AnisotropicSearch,
+    ) -> Result<Self> {
+        params.check()?;
+        search.check()?;
+        if !(start_epsilon.is_finite() && start_epsilon > 0.0) {
+            return Err(SurrogateError::BadOption {
+                option: "shape",
+                reason: format!("start ε = {start_epsilon} must be finite and > 0"),
+            });
+        }
+        let mut data = Prepared::new(
+            spec,
+            points,
+            values,
+            params.tail,
+            params.exclude_corners_from_loocv,
+        )?;
+        let out = super::aniso::search(&mut data, start_epsilon, params, search)?;
+        data.set_scales(&out.scales);
+        Ok(Self::assemble(
+            spec,
+            params,
+            data,
+            out.best,
+            ShapeSelection::LoocvAnisotropic,
+            out.evaluated,
+            out.rejected,
+        ))
+    }
+
+    fn assemble(
+        spec: &ModelSpec,
+        params: &RbfParams,
+        data: Prepared,
+        fact: Factorised,
+        selection: ShapeSelection,
+        evaluated: usize,
+        rejected: usize,
+    ) -> Self {
         let (loocv_rmse, loocv_max) = fact.loo_summary(&data.scored);
         let loocv_scored_samples = data.scored.iter().filter(|s| **s).count();
         let fit = FitInfo {
@@ -104,9 +181,8 @@ impl RbfModel {
             candidates_evaluated: evaluated,
             candidates_rejected: rejected,
         };
-        let d = data.d;
-        let centres_t = transpose(&data.z, data.n(), d);
-        Ok(Self {
+        let centres_t = transpose(&data.zk, data.n(), data.d);
+        Self {
             inputs: spec.inputs.clone(),
             output: spec.output.clone(),
             normalisation: spec.normalisation,
@@ -116,9 +192,10 @@ impl RbfModel {
             tail: params.tail,
             tail_coefficients: fact.tail_coefficients,
             epsilon: fact.epsilon,
+            input_scales: data.scales,
             fit,
             validation: None,
-        })
+        }
     }
 
     /// Builds a model from stored parts, checking shapes and values.
@@ -181,6 +258,7 @@ impl RbfModel {
         if !(p.epsilon.is_finite() && p.epsilon > 0.0) {
             return Err(format!("epsilon = {} must be finite and > 0", p.epsilon));
         }
+        check_scales(&p.input_scales, d)?;
         let f = &p.fit;
         if !(f.nugget.is_finite() && f.nugget >= 0.0) {
             return Err(format!("fit.nugget = {} must be finite and ≥ 0", f.nugget));
@@ -203,7 +281,7 @@ impl RbfModel {
         if let Some(v) = &p.validation {
             v.check().map_err(|e| format!("validation: {e}"))?;
         }
-        let centres_t = transpose(&centres, n, d);
+        let centres_t = transpose(&scale_rows(&centres, &p.input_scales), n, d);
         Ok(Self {
             inputs: p.inputs,
             output: p.output,
@@ -214,6 +292,7 @@ impl RbfModel {
             tail: p.tail,
             tail_coefficients: p.tail_coefficients,
             epsilon: p.epsilon,
+            input_scales: p.input_scales,
             fit: p.fit,
             validation: p.validation,
         })
@@ -234,6 +313,7 @@ impl RbfModel {
             tail: self.tail,
             tail_coefficients: self.tail_coefficients.clone(),
             epsilon: self.epsilon,
+            input_scales: self.input_scales.clone(),
             fit: self.fit.clone(),
             validation: self.validation.clone(),
         }
@@ -299,6 +379,17 @@ impl RbfModel {
         self.epsilon
     }
 
+    /// Per-input scales `s_a` of the kernel `φ(‖S(z − z_i)‖)` (all 1 for the isotropic kernel;
+    /// the shape parameter of input `a` is `ε s_a`).
+    pub fn input_scales(&self) -> &[f64] {
+        &self.input_scales
+    }
+
+    /// Whether every input scale is 1 (one ε for all inputs).
+    pub fn is_isotropic(&self) -> bool {
+        self.input_scales.iter().all(|s| *s == 1.0)
+    }
+
     /// Fit diagnostics.
     pub fn fit_info(&self) -> &FitInfo {
         &self.fit
@@ -329,6 +420,7 @@ impl RbfModel {
             model: self,
             simd: SimdLevel::detect(),
             z: vec![0.0; self.dims()],
+            zk: vec![0.0; self.dims()],
             r2: vec![0.0; self.n_centres()],
         }
     }
@@ -375,7 +467,12 @@ impl RbfModel {
         let mut s = 0.0;
         for (i, w) in self.weights.iter().enumerate() {
             let c = self.centre_normalised(i);
-            let r2: f64 = z.iter().zip(c).map(|(a, b)| (a - b).powi(2)).sum();
+            let r2: f64 = z
+                .iter()
+                .zip(c)
+                .zip(&self.input_scales)
+                .map(|((a, b), s)| (a * s - b * s).powi(2))
+                .sum();
             s += w * gaussian_kernel(self.epsilon, r2);
         }
         Ok(s + self.tail_value(&z))
@@ -389,11 +486,12 @@ impl RbfModel {
         }
     }
 
-    /// Prediction at normalised `z`, using `r2` (length n) as scratch.
+    /// Prediction at normalised `z` with kernel coordinates `zk` (`s_a z_a`), using `r2`
+    /// (length n) as scratch.
     #[inline]
-    fn eval_normalised(&self, simd: SimdLevel, z: &[f64], r2: &mut [f64]) -> f64 {
+    fn eval_normalised(&self, simd: SimdLevel, z: &[f64], zk: &[f64], r2: &mut [f64]) -> f64 {
         let s = -(self.epsilon * self.epsilon);
-        let sum = kernel::rbf_sum_dispatch(simd, &self.centres_t, &self.weights, s, z, r2);
+        let sum = kernel::rbf_sum_dispatch(simd, &self.centres_t, &self.weights, s, zk, r2);
         sum + self.tail_value(z)
     }
 }
@@ -432,6 +530,7 @@ pub struct Evaluator<'m> {
     model: &'m RbfModel,
     simd: SimdLevel,
     z: Vec<f64>,
+    zk: Vec<f64>,
     r2: Vec<f64>,
 }
 
@@ -441,10 +540,19 @@ impl Evaluator<'_> {
     #[inline]
     pub fn predict(&mut self, x: &[f64]) -> Result<f64> {
         check_query(x, self.model.dims())?;
-        for ((z, v), a) in self.z.iter_mut().zip(x).zip(&self.model.inputs) {
+        let m = self.model;
+        for ((((z, zk), v), a), s) in self
+            .z
+            .iter_mut()
+            .zip(self.zk.iter_mut())
+            .zip(x)
+            .zip(&m.inputs)
+            .zip(&m.input_scales)
+        {
             *z = a.normalise(*v);
+            *zk = *z * s;
         }
-        Ok(self.model.eval_normalised(self.simd, &self.z, &mut self.r2))
+        Ok(m.eval_normalised(self.simd, &self.z, &self.zk, &mut self.r2))
     }
 }
 

@@ -280,6 +280,84 @@ impl RbfParams {
     }
 }
 
+/// The LOOCV search for one shape parameter per input ([`super::aniso`]) over
+/// `δ_a = log₁₀(ε s_a / ε*)` from the isotropic optimum `ε*`: a log grid (the product grid,
+/// or a cyclic coordinate scan when that is too large), then Nelder–Mead and a compass search
+/// from the best grid points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AnisotropicSearch {
+    /// Grid step, in decades of ε_a.
+    pub scan_step_decades: f64,
+    /// Grid points on each side of the start (product grid) or of the current value
+    /// (coordinate scan).
+    pub scan_points_per_side: usize,
+    /// Largest number of sweeps of the coordinate scan.
+    pub max_sweeps: usize,
+    /// Number of best grid points each refined by Nelder–Mead and the compass search.
+    pub local_starts: usize,
+    /// Nelder–Mead and the compass search stop below this step (decades).
+    pub min_step_decades: f64,
+    /// The search stops after this many LOOCV evaluations (factorisations).
+    pub max_evaluations: usize,
+}
+
+impl Default for AnisotropicSearch {
+    /// A grid of ±1 decade per input in 0.5-decade steps (at most 4 sweeps when scanned per
+    /// coordinate), 3 local refinements with steps down to 0.01 decade (ε_a within about
+    /// 2 %), at most 400 evaluations.
+    fn default() -> Self {
+        Self {
+            scan_step_decades: 0.5,
+            scan_points_per_side: 2,
+            max_sweeps: 4,
+            local_starts: 3,
+            min_step_decades: 0.01,
+            max_evaluations: 400,
+        }
+    }
+}
+
+impl AnisotropicSearch {
+    /// Checks the option values.
+    pub fn check(&self) -> Result<()> {
+        let ok = self.scan_step_decades.is_finite()
+            && self.min_step_decades.is_finite()
+            && self.min_step_decades > 0.0
+            && self.scan_step_decades >= self.min_step_decades
+            && self.max_evaluations >= 1;
+        if ok {
+            Ok(())
+        } else {
+            Err(SurrogateError::BadOption {
+                option: "anisotropic search",
+                reason: format!(
+                    "steps {} → {} decades must be finite with scan step ≥ min step > 0, and \
+                     max_evaluations = {} ≥ 1",
+                    self.scan_step_decades, self.min_step_decades, self.max_evaluations
+                ),
+            })
+        }
+    }
+}
+
+/// Checks per-input scales: one per input, each finite and > 0.
+pub(crate) fn check_scales(scales: &[f64], dims: usize) -> std::result::Result<(), String> {
+    if scales.len() != dims {
+        return Err(format!(
+            "{} input scales for {dims} inputs (one per input)",
+            scales.len()
+        ));
+    }
+    if let Some(i) = scales.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
+        return Err(format!(
+            "input scale {i} = {} must be finite and > 0",
+            scales[i]
+        ));
+    }
+    Ok(())
+}
+
 /// How ε was obtained.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -288,6 +366,8 @@ pub enum ShapeSelection {
     Fixed,
     /// Chosen by LOOCV.
     Loocv,
+    /// ε and the per-input scales chosen by LOOCV ([`super::aniso`]).
+    LoocvAnisotropic,
 }
 
 /// Factorisation used for the weights.
