@@ -191,8 +191,8 @@ pub struct SolveProfile {
     pub total_s: f64,
 }
 
-/// Columns of `solutions.csv` that a table written before they existed lacks: read when
-/// present, NaN otherwise.
+/// Columns of `solutions.csv` that are optional on reading (a curated table such as
+/// `results/paper` may lack them): read when present, NaN otherwise.
 const OPTIONAL_COLUMNS: [&str; 5] = [
     "tightening_gain_kg",
     "node_max_dynamic_pressure_pa",
