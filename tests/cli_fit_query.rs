@@ -517,3 +517,59 @@ fn query_reads_a_model_with_one_shape_per_input() {
         );
     }
 }
+
+/// `fit --samples … --per-input-shape` on a field that varies much faster along one input
+/// than along the others (the paper's DRL table: landing mass over velocity, FPA and altitude)
+/// searches one shape parameter per input from the LOOCV optimum and keeps it only with a
+/// lower LOOCV error: the model file carries `input_scales`, the printed LOOCV RMSE is below
+/// the isotropic one printed before it, and `query` reads the model. `--shape` and
+/// `--per-input-shape` together are refused in one line.
+#[test]
+fn fit_per_input_shape_keeps_a_lower_loocv_error() {
+    let d = dir("per_input");
+    let table = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/paper/drl/solutions.csv");
+    let model = d.join("aniso.json");
+    let base = [
+        "fit",
+        "--samples",
+        table.to_str().unwrap(),
+        "--inputs",
+        "velocity_m_s,fpa_deg,altitude_km",
+        "--output",
+        "landing_mass_kg",
+        "--out",
+        model.to_str().unwrap(),
+    ];
+    let out = ok(&[&base[..], &["--per-input-shape"]].concat());
+    // "isotropic shape ε = E: LOOCV RMSE R" then "LOOCV RMSE = R kg (…)" of the kept model
+    let iso_loocv: f64 = out
+        .lines()
+        .find(|l| l.starts_with("isotropic shape ε"))
+        .and_then(|l| l.rsplit(' ').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("{out}"));
+    let loocv: f64 = out
+        .lines()
+        .find_map(|l| l.strip_prefix("LOOCV RMSE = "))
+        .and_then(|t| t.split_whitespace().next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(out.contains("one per input"), "{out}");
+    assert!(loocv < iso_loocv, "{loocv} against {iso_loocv}: {out}");
+    let j = model_json(&model);
+    let scales = j.to_string();
+    assert!(scales.contains("input_scales"), "{scales}");
+    let q = query_json(&model, 1900.0, 50.0, 85.0);
+    let m = q["landing_mass_kg"].as_f64().unwrap();
+    assert!((1500.0..1700.0).contains(&m), "{m}");
+    let o = run(&[&base[..], &["--per-input-shape", "--shape", "2"]].concat());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.lines()
+            .next()
+            .unwrap_or("")
+            .contains("--per-input-shape"),
+        "{err}"
+    );
+}

@@ -128,6 +128,10 @@ pub enum Command {
         /// Fixed shape parameter ε (default: chosen by LOOCV).
         #[arg(long, value_name = "EPS", value_parser = finite_f64)]
         shape: Option<f64>,
+        /// With --samples: also search one shape parameter per input (from the LOOCV
+        /// optimum) and keep it when its LOOCV error is lower (a study folder always does).
+        #[arg(long, conflicts_with = "shape")]
+        per_input_shape: bool,
         /// Model file to write.
         #[arg(long, value_name = "MODEL.json")]
         out: Option<PathBuf>,

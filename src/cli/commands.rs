@@ -53,11 +53,17 @@ pub fn dispatch(cmd: super::Cli) -> Result<()> {
             inputs,
             output,
             shape,
+            per_input_shape,
             out,
         } => {
             let output = output
                 .context("--output: name the column to fit, e.g. --output landing_mass_kg")?;
             let out = out.context("--out: name the model file to write, e.g. --out model.json")?;
+            let shape = match (shape, per_input_shape) {
+                (Some(e), _) => super::surrogate_cmds::ShapeChoice::Fixed(e),
+                (None, false) => super::surrogate_cmds::ShapeChoice::Loocv,
+                (None, true) => super::surrogate_cmds::ShapeChoice::PerInput,
+            };
             super::surrogate_cmds::fit_cmd(&samples, &inputs, &output, shape, &out)
         }
         Command::Fit {

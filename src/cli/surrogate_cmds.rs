@@ -229,16 +229,33 @@ impl Table {
     }
 }
 
-/// `mecomap fit --samples FILE --inputs COL,.. --output COL [--shape EPS] --out MODEL.json`:
-/// fits a Gaussian RBF of column `output` over the columns `inputs` of the CSV `samples`
-/// (normalised by the samples' min and max), prints the fit diagnostics and writes the model.
+/// How `fit --samples` chooses the shape parameter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ShapeChoice {
+    /// A fixed ε (`--shape`).
+    Fixed(f64),
+    /// One ε by LOOCV (the default).
+    Loocv,
+    /// One ε by LOOCV, then one per input from it, kept when its LOOCV error is lower
+    /// (`--per-input-shape`).
+    PerInput,
+}
+
+/// `mecomap fit --samples FILE --inputs COL,.. --output COL [--shape EPS | --per-input-shape]
+/// --out MODEL.json`: fits a Gaussian RBF of column `output` over the columns `inputs` of the
+/// CSV `samples` (normalised by the samples' min and max), prints the fit diagnostics and
+/// writes the model.
 pub fn fit_cmd(
     samples: &Path,
     inputs: &[String],
     output: &str,
-    shape: Option<f64>,
+    shape_choice: ShapeChoice,
     out: &Path,
 ) -> Result<()> {
+    let shape = match shape_choice {
+        ShapeChoice::Fixed(e) => Some(e),
+        _ => None,
+    };
     if inputs.is_empty() || inputs.iter().any(|c| c.trim().is_empty()) {
         bail!("--inputs: expected a comma-separated list of column names, e.g. --inputs velocity_m_s,fpa_deg,altitude_km");
     }
@@ -281,7 +298,7 @@ pub fn fit_cmd(
     let spec = ModelSpec::from_samples(&names_units, OutputInfo::new(output, out_unit), &points)
         .with_context(|| format!("`{}`", samples.display()))?;
     let params = shape.map_or_else(RbfParams::default, RbfParams::fixed);
-    let model = RbfModel::fit(&spec, &points, &values, &params).map_err(|e| match e {
+    let iso = RbfModel::fit(&spec, &points, &values, &params).map_err(|e| match e {
         SurrogateError::DuplicateCentres { first, second } => anyhow::anyhow!(
             "`{}`: lines {} and {} have the same inputs; duplicate centres make the RBF \
              matrix singular (deduplicate the samples)",
@@ -292,12 +309,36 @@ pub fn fit_cmd(
         other => anyhow::Error::new(other)
             .context(format!("fitting `{output}` on `{}`", samples.display())),
     })?;
+    // one shape per input, from the isotropic optimum, kept when its LOOCV error is lower
+    let aniso = (shape_choice == ShapeChoice::PerInput)
+        .then(|| {
+            RbfModel::fit_anisotropic(
+                &spec,
+                &points,
+                &values,
+                &params,
+                iso.epsilon(),
+                &crate::surrogate::AnisotropicSearch::default(),
+            )
+            .ok()
+        })
+        .flatten()
+        .filter(|m| m.fit_info().loocv_rmse < iso.fit_info().loocv_rmse);
+    let per_input = aniso.is_some();
+    if shape_choice == ShapeChoice::PerInput {
+        println!(
+            "isotropic shape ε = {:.6}: LOOCV RMSE {:.6e}",
+            iso.epsilon(),
+            iso.fit_info().loocv_rmse
+        );
+    }
+    let model = aniso.unwrap_or(iso);
 
     let info = model.fit_info();
-    let how = if shape.is_some() {
-        "fixed"
-    } else {
-        "chosen by LOOCV"
+    let how = match (shape.is_some(), per_input) {
+        (true, _) => "fixed",
+        (false, false) => "chosen by LOOCV",
+        (false, true) => "one per input, chosen by LOOCV",
     };
     let u = if out_unit.is_empty() {
         String::new()
@@ -310,7 +351,16 @@ pub fn fit_cmd(
         inputs.len(),
         inputs.join(", ")
     );
-    println!("shape ε = {:.6} ({how})", model.epsilon());
+    if per_input {
+        let eps: Vec<String> = model
+            .input_scales()
+            .iter()
+            .map(|s| format!("{:.6}", s * model.epsilon()))
+            .collect();
+        println!("shape ε per input = [{}] ({how})", eps.join(", "));
+    } else {
+        println!("shape ε = {:.6} ({how})", model.epsilon());
+    }
     println!(
         "LOOCV RMSE = {:.6e}{u} (max |error| {:.6e}{u}, over {} samples)",
         info.loocv_rmse, info.loocv_max_abs_error, info.loocv_scored_samples
