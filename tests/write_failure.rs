@@ -36,9 +36,10 @@ time_budget_s = 60.0
 resolution = 21
 "#;
 
-/// The file-size limit of the full-disk run, in 512-byte blocks (`dash`, the POSIX unit;
-/// `bash` counts 1024-byte blocks): 600 kB, room for the samples and two or three journal lines.
-const FILE_SIZE_LIMIT_BLOCKS: u32 = 1200;
+/// The file-size limit of the full-disk run, in 512-byte blocks (the POSIX unit of `sh`;
+/// `bash` outside POSIX mode counts 1024-byte blocks): 350 kB (700 kB), room for the samples
+/// and one (two or three) of the six journal lines of about 200–260 kB each.
+const FILE_SIZE_LIMIT_BLOCKS: u32 = 700;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("mecomap-write-{name}-{}", std::process::id()));
