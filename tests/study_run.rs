@@ -76,7 +76,8 @@ fn quick_drl_config(dir: &Path) -> PathBuf {
     cfg
 }
 
-const MICRO: &str = r#"
+/// The micro study: six DRL samples on 4-segment meshes (also `write_failure`'s study).
+pub(crate) const MICRO: &str = r#"
 [study]
 name = "micro"
 strategies = ["drl"]

@@ -14,27 +14,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const MICRO: &str = r#"
-[study]
-name = "micro"
-strategies = ["drl"]
-seed = 5
-
-[sampling.drl]
-lhs_samples = 2
-vertices = false
-test_points = 1
-
-[solver]
-segments_per_phase = 4
-aero_coast_segments = 4
-max_iterations = 150
-multistarts = 0
-time_budget_s = 60.0
-
-[maps]
-resolution = 21
-"#;
+use crate::study_run::MICRO;
 
 /// The file-size limit of the full-disk run, in 512-byte blocks (the POSIX unit of `sh`;
 /// `bash` outside POSIX mode counts 1024-byte blocks): 350 kB (700 kB), room for the samples

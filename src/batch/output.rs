@@ -14,10 +14,19 @@ use crate::table::write_atomic;
 
 /// The text of `solutions.csv` for `records` (sorted by id by the map).
 pub(crate) fn solutions_csv<R: BatchRecord>(records: &BTreeMap<usize, &R>) -> String {
-    let mut s = R::csv_header();
+    csv_text(R::csv_header(), records, R::csv_row)
+}
+
+/// A CSV text: `header`, then `row` of every record, one line each.
+fn csv_text<R>(
+    header: String,
+    records: &BTreeMap<usize, &R>,
+    row: impl Fn(&R) -> String,
+) -> String {
+    let mut s = header;
     s.push('\n');
     for r in records.values() {
-        s.push_str(&r.csv_row());
+        s.push_str(&row(r));
         s.push('\n');
     }
     s
@@ -37,14 +46,9 @@ pub(crate) fn write_outputs<R: BatchRecord>(
         .and_then(|t| t.write_parquet(&pq))
         .map_err(|e| super::BatchError::Invalid(format!("{}: {e}", pq.display())))?;
     if let Some(header) = R::timings_header() {
-        let mut t = header;
-        t.push('\n');
-        for r in records.values() {
-            t.push_str(&r.timings_row());
-            t.push('\n');
-        }
         let p = dir.join(TIMINGS_FILE);
-        write_atomic(&p, t.as_bytes()).map_err(io_err(&p))?;
+        let text = csv_text(header, records, R::timings_row);
+        write_atomic(&p, text.as_bytes()).map_err(io_err(&p))?;
     }
     let tdir = dir.join(TRAJECTORY_DIR);
     let mut long = Vec::new();

@@ -252,32 +252,7 @@ pub fn fit_cmd(
     shape_choice: ShapeChoice,
     out: &Path,
 ) -> Result<()> {
-    let shape = match shape_choice {
-        ShapeChoice::Fixed(e) => Some(e),
-        _ => None,
-    };
-    if inputs.is_empty() || inputs.iter().any(|c| c.trim().is_empty()) {
-        bail!("--inputs: expected a comma-separated list of column names, e.g. --inputs velocity_m_s,fpa_deg,altitude_km");
-    }
-    let inputs: Vec<&str> = inputs.iter().map(|s| s.trim()).collect();
-    for (i, c) in inputs.iter().enumerate() {
-        if inputs[..i].contains(c) {
-            bail!("--inputs: column `{c}` is listed twice");
-        }
-    }
-    let output = output.trim();
-    if output.is_empty() {
-        bail!("--output: expected the name of the column to fit");
-    }
-    if inputs.contains(&output) {
-        bail!("--output: column `{output}` is also listed in --inputs");
-    }
-    if let Some(e) = shape {
-        if !(e.is_finite() && e > 0.0) {
-            bail!("--shape: expected a shape parameter ε > 0, got {e}");
-        }
-    }
-
+    let (inputs, output) = checked_columns(inputs, output, shape_choice)?;
     let table = read_csv(samples)?;
     let points = table.points(samples, &inputs)?;
     let out_col = table.column(samples, output)?;
@@ -297,48 +272,118 @@ pub fn fit_cmd(
     let out_unit = unit_of(output);
     let spec = ModelSpec::from_samples(&names_units, OutputInfo::new(output, out_unit), &points)
         .with_context(|| format!("`{}`", samples.display()))?;
-    let params = shape.map_or_else(RbfParams::default, RbfParams::fixed);
-    let iso = RbfModel::fit(&spec, &points, &values, &params).map_err(|e| match e {
-        SurrogateError::DuplicateCentres { first, second } => anyhow::anyhow!(
-            "`{}`: lines {} and {} have the same inputs; duplicate centres make the RBF \
-             matrix singular (deduplicate the samples)",
-            samples.display(),
-            table.rows[first].0,
-            table.rows[second].0
-        ),
-        other => anyhow::Error::new(other)
-            .context(format!("fitting `{output}` on `{}`", samples.display())),
-    })?;
-    // one shape per input, from the isotropic optimum, kept when its LOOCV error is lower
-    let aniso = (shape_choice == ShapeChoice::PerInput)
-        .then(|| {
-            RbfModel::fit_anisotropic(
-                &spec,
-                &points,
-                &values,
-                &params,
-                iso.epsilon(),
-                &crate::surrogate::AnisotropicSearch::default(),
-            )
-            .ok()
-        })
-        .flatten()
-        .filter(|m| m.fit_info().loocv_rmse < iso.fit_info().loocv_rmse);
-    let per_input = aniso.is_some();
-    if shape_choice == ShapeChoice::PerInput {
-        println!(
-            "isotropic shape ε = {:.6}: LOOCV RMSE {:.6e}",
-            iso.epsilon(),
-            iso.fit_info().loocv_rmse
-        );
-    }
-    let model = aniso.unwrap_or(iso);
+    let (model, per_input) =
+        fit_with_choice(&spec, &points, &values, shape_choice).map_err(|e| match e {
+            SurrogateError::DuplicateCentres { first, second } => anyhow::anyhow!(
+                "`{}`: lines {} and {} have the same inputs; duplicate centres make the RBF \
+                 matrix singular (deduplicate the samples)",
+                samples.display(),
+                table.rows[first].0,
+                table.rows[second].0
+            ),
+            other => anyhow::Error::new(other)
+                .context(format!("fitting `{output}` on `{}`", samples.display())),
+        })?;
+    print_fit(&model, &inputs, output, out_unit, shape_choice, per_input);
 
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create the folder `{}`", dir.display()))?;
+    }
+    let mut sur = Surrogate::new(model);
+    sur.metadata_mut().insert(
+        "samples_file".into(),
+        serde_json::Value::String(samples.display().to_string()),
+    );
+    sur.save(out)?;
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+/// The `--inputs` and `--output` column names of `fit --samples`, trimmed and checked (none
+/// empty, none twice, the output not an input), and a fixed `--shape` checked positive.
+fn checked_columns<'a>(
+    inputs: &'a [String],
+    output: &'a str,
+    shape_choice: ShapeChoice,
+) -> Result<(Vec<&'a str>, &'a str)> {
+    if inputs.is_empty() || inputs.iter().any(|c| c.trim().is_empty()) {
+        bail!("--inputs: expected a comma-separated list of column names, e.g. --inputs velocity_m_s,fpa_deg,altitude_km");
+    }
+    let inputs: Vec<&str> = inputs.iter().map(|s| s.trim()).collect();
+    for (i, c) in inputs.iter().enumerate() {
+        if inputs[..i].contains(c) {
+            bail!("--inputs: column `{c}` is listed twice");
+        }
+    }
+    let output = output.trim();
+    if output.is_empty() {
+        bail!("--output: expected the name of the column to fit");
+    }
+    if inputs.contains(&output) {
+        bail!("--output: column `{output}` is also listed in --inputs");
+    }
+    if let ShapeChoice::Fixed(e) = shape_choice {
+        if !(e.is_finite() && e > 0.0) {
+            bail!("--shape: expected a shape parameter ε > 0, got {e}");
+        }
+    }
+    Ok((inputs, output))
+}
+
+/// The model of `fit --samples`: the isotropic fit (ε fixed or by LOOCV) and, with
+/// [`ShapeChoice::PerInput`], one shape per input from its optimum, kept when its LOOCV error
+/// is lower (then the isotropic figures are printed first). Returns the model and whether it
+/// has one shape per input.
+fn fit_with_choice(
+    spec: &ModelSpec,
+    points: &[Vec<f64>],
+    values: &[f64],
+    shape_choice: ShapeChoice,
+) -> std::result::Result<(RbfModel, bool), SurrogateError> {
+    let params = match shape_choice {
+        ShapeChoice::Fixed(e) => RbfParams::fixed(e),
+        _ => RbfParams::default(),
+    };
+    let iso = RbfModel::fit(spec, points, values, &params)?;
+    if shape_choice != ShapeChoice::PerInput {
+        return Ok((iso, false));
+    }
+    println!(
+        "isotropic shape ε = {:.6}: LOOCV RMSE {:.6e}",
+        iso.epsilon(),
+        iso.fit_info().loocv_rmse
+    );
+    let aniso = RbfModel::fit_anisotropic(
+        spec,
+        points,
+        values,
+        &params,
+        iso.epsilon(),
+        &crate::surrogate::AnisotropicSearch::default(),
+    )
+    .ok()
+    .filter(|m| m.fit_info().loocv_rmse < iso.fit_info().loocv_rmse);
+    Ok(match aniso {
+        Some(m) => (m, true),
+        None => (iso, false),
+    })
+}
+
+/// The fit diagnostics of `fit --samples` on stdout.
+fn print_fit(
+    model: &RbfModel,
+    inputs: &[&str],
+    output: &str,
+    out_unit: &str,
+    shape_choice: ShapeChoice,
+    per_input: bool,
+) {
     let info = model.fit_info();
-    let how = match (shape.is_some(), per_input) {
-        (true, _) => "fixed",
-        (false, false) => "chosen by LOOCV",
-        (false, true) => "one per input, chosen by LOOCV",
+    let how = match (shape_choice, per_input) {
+        (ShapeChoice::Fixed(_), _) => "fixed",
+        (_, false) => "chosen by LOOCV",
+        (_, true) => "one per input, chosen by LOOCV",
     };
     let u = if out_unit.is_empty() {
         String::new()
@@ -347,7 +392,7 @@ pub fn fit_cmd(
     };
     println!(
         "fitted `{output}` on {} samples of {} inputs ({})",
-        points.len(),
+        model.n_centres(),
         inputs.len(),
         inputs.join(", ")
     );
@@ -367,19 +412,6 @@ pub fn fit_cmd(
     );
     println!("condition number = {:.3e}", info.condition_number);
     println!("nugget = {:.3e}", info.nugget);
-
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create the folder `{}`", dir.display()))?;
-    }
-    let mut sur = Surrogate::new(model);
-    sur.metadata_mut().insert(
-        "samples_file".into(),
-        serde_json::Value::String(samples.display().to_string()),
-    );
-    sur.save(out)?;
-    println!("wrote {}", out.display());
-    Ok(())
 }
 
 /// Mass-balance and feasibility rules of a loaded model (see the module docs).

@@ -344,27 +344,10 @@ pub(crate) fn search(
 mod tests {
     use super::*;
     use crate::surrogate::rbf::RbfModel;
-    use crate::surrogate::spec::{InputAxis, ModelSpec, OutputInfo, ShapeSelection};
+    use crate::surrogate::spec::{ModelSpec, ShapeSelection};
 
     fn data() -> (ModelSpec, Vec<Vec<f64>>, Vec<f64>) {
-        let spec = ModelSpec::from_domain(
-            vec![
-                InputAxis::new("u", "-", 0.0, 1.0).unwrap(),
-                InputAxis::new("v", "-", 0.0, 1.0).unwrap(),
-            ],
-            OutputInfo::new("f", "-"),
-        );
-        let pts: Vec<Vec<f64>> = (0..40)
-            .map(|i| {
-                let t = i as f64 + 0.5;
-                vec![(t * 0.754_877_666) % 1.0, (t * 0.569_840_291) % 1.0]
-            })
-            .collect();
-        let vals = pts
-            .iter()
-            .map(|p| (5.0 * p[0]).sin() + 0.2 * p[1])
-            .collect();
-        (spec, pts, vals)
+        crate::surrogate::test_design_2d(40, |p| (5.0 * p[0]).sin() + 0.2 * p[1])
     }
 
     #[test]

@@ -240,24 +240,7 @@ mod tests {
     use crate::surrogate::spec::{InputAxis, OutputInfo, Shape, ShapeSelection};
 
     fn data() -> (ModelSpec, Vec<Vec<f64>>, Vec<f64>) {
-        let spec = ModelSpec::from_domain(
-            vec![
-                InputAxis::new("u", "-", 0.0, 1.0).unwrap(),
-                InputAxis::new("v", "-", 0.0, 1.0).unwrap(),
-            ],
-            OutputInfo::new("f", "-"),
-        );
-        let pts: Vec<Vec<f64>> = (0..30)
-            .map(|i| {
-                let t = i as f64 + 0.5;
-                vec![(t * 0.754_877_666) % 1.0, (t * 0.569_840_291) % 1.0]
-            })
-            .collect();
-        let vals = pts
-            .iter()
-            .map(|p| (2.0 * p[0]).sin() + p[1] * p[1])
-            .collect();
-        (spec, pts, vals)
+        crate::surrogate::test_design_2d(30, |p| (2.0 * p[0]).sin() + p[1] * p[1])
     }
 
     #[test]

@@ -216,3 +216,27 @@ pub enum SurrogateError {
 
 /// Result type of the surrogate module.
 pub type Result<T> = std::result::Result<T, SurrogateError>;
+
+/// A test design over the unit square: `n` points of the R₂ sequence (Roberts' plastic-number
+/// quasi-random sequence) with inputs `u`, `v` and the values of `f`.
+#[cfg(test)]
+pub(crate) fn test_design_2d(
+    n: usize,
+    f: impl Fn(&[f64]) -> f64,
+) -> (ModelSpec, Vec<Vec<f64>>, Vec<f64>) {
+    let spec = ModelSpec::from_domain(
+        vec![
+            InputAxis::new("u", "-", 0.0, 1.0).unwrap(),
+            InputAxis::new("v", "-", 0.0, 1.0).unwrap(),
+        ],
+        OutputInfo::new("f", "-"),
+    );
+    let pts: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            let t = i as f64 + 0.5;
+            vec![(t * 0.754_877_666) % 1.0, (t * 0.569_840_291) % 1.0]
+        })
+        .collect();
+    let vals = pts.iter().map(|p| f(p)).collect();
+    (spec, pts, vals)
+}
