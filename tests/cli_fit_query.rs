@@ -244,12 +244,20 @@ fn query_table_round_trip() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "velocity_m_s,fpa_deg,altitude_km,landing_mass_kg,propellant_kg,feasible,in_domain"
+        "velocity_m_s,fpa_deg,altitude_km,landing_mass_kg,propellant_kg,feasible,in_domain,\
+         propellant_sigma_kg,feasible_probability"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), pts.len());
     for (r, (v, f, h)) in rows.iter().zip(pts) {
-        assert_eq!(r.len(), 7);
+        assert_eq!(r.len(), 9);
+        let sigma: f64 = r[7].parse().unwrap();
+        let prob: f64 = r[8].parse().unwrap();
+        assert!(sigma.is_finite() && sigma >= 0.0, "{r:?}");
+        assert!(
+            (0.0..=1.0).contains(&prob) && (prob >= 0.5) == (r[5] == "true"),
+            "{r:?}"
+        );
         let num = |i: usize| r[i].parse::<f64>().unwrap();
         assert_eq!((num(0), num(1), num(2)), (v, f, h));
         let inside = r[6] == "true";
@@ -572,4 +580,79 @@ fn fit_per_input_shape_keeps_a_lower_loocv_error() {
             .contains("--per-input-shape"),
         "{err}"
     );
+}
+
+/// Issue #19 item 1 on the paper studies: `fit STUDY` reports the predictive σ and its
+/// calibration on the held-out test points, and on both paper studies at least 90 % of the
+/// test errors are within 2σ while the mean 2σ stays within 3 × the test RMSE (calibrated, not
+/// merely wide). The same run checks item 0: the kept anisotropic fit's test RMSE is ≤ 0.8 kg
+/// for RTLS and no worse than the isotropic fit for DRL.
+#[test]
+fn fit_on_the_paper_studies_reports_a_calibrated_sigma() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/paper");
+    for study in ["rtls", "drl"] {
+        let d = dir(&format!("paper_sigma_{study}"));
+        for f in ["config.toml", "samples.csv", "solutions.csv", "study.json"] {
+            std::fs::copy(root.join(study).join(f), d.join(f)).unwrap();
+        }
+        let out = ok(&["fit", d.to_str().unwrap()]);
+        assert!(out.contains("within 2σ"), "{out}");
+        let rep: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("fit.json")).unwrap()).unwrap();
+        let num = |k: &str| rep[k].as_f64().unwrap_or_else(|| panic!("{k}: {rep}"));
+        let (w2, m2, rmse) = (
+            num("test_within_2_sigma"),
+            num("test_mean_2_sigma_kg"),
+            num("test_rmse_kg"),
+        );
+        assert!(w2 >= 0.9, "{study}: {w2} within 2σ\n{out}");
+        assert!(
+            m2 <= 3.0 * rmse,
+            "{study}: mean 2σ {m2} kg, RMSE {rmse} kg\n{out}"
+        );
+        assert!(num("sigma_coverage_factor") > 0.0);
+        if study == "rtls" {
+            assert!(rmse <= 0.8, "{study}: test RMSE {rmse} kg\n{out}");
+        } else {
+            assert!(rmse <= num("isotropic_test_rmse_kg"), "{out}");
+        }
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}
+
+/// `query --json` on a study surrogate gives σ with every mass (`landing_mass_sigma_kg`,
+/// `propellant_sigma_kg`, equal since the two masses sum to m_MECO), the margin against the dry
+/// mass with its σ, and `feasible_probability = Φ(margin / σ)`; the text answer prints ± 1σ.
+/// At a solved sample σ is the local error level, between the sample's neighbourhood and far
+/// from any sample it grows.
+#[test]
+fn query_prints_sigma_margin_and_feasible_probability() {
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/paper/drl/surrogate.json");
+    let q = query_json(&model, 1900.0, 50.0, 85.0);
+    let num = |k: &str| q[k].as_f64().unwrap_or_else(|| panic!("{k}: {q}"));
+    let sigma = num("propellant_sigma_kg");
+    assert!(sigma > 0.0 && sigma < 50.0, "{q}");
+    assert_eq!(num("landing_mass_sigma_kg"), sigma);
+    assert_eq!(num("margin_sigma_kg"), sigma);
+    assert!(
+        (num("margin_kg") - (num("landing_mass_kg") - 950.0)).abs() < 1e-9,
+        "{q}"
+    );
+    let p = num("feasible_probability");
+    let z = num("margin_kg") / sigma;
+    let phi = mecomap_sampling::normal::cdf(z);
+    assert!((p - phi).abs() < 1e-12, "{p} vs Φ({z}) = {phi}");
+    assert_eq!(q["feasible"].as_bool().unwrap(), p >= 0.5);
+    let text = ok(&[
+        "query",
+        model.to_str().unwrap(),
+        "--velocity",
+        "1900",
+        "--fpa",
+        "50",
+        "--altitude",
+        "85",
+    ]);
+    assert!(text.contains(" ± ") && text.contains("(± 1σ)"), "{text}");
+    assert!(text.contains("probability"), "{text}");
 }

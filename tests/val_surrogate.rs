@@ -662,3 +662,95 @@ fn val_surrogate_json_without_input_scales_loads_isotropic() {
         assert_eq!(s.to_json() + "\n", text, "{} rewritten", path.display());
     }
 }
+
+/// The leave-one-out identity (Dubrule, *Math. Geology* 15, 1983): the kriging variance of the
+/// model fitted without sample `k`, at `z_k`, is `1 / (M⁻¹)_kk` of the full model, and Rippa's
+/// error is `e_k = c_k / (M⁻¹)_kk`; so `v₋ₖ(x_k) = e_k / c_k` with `e_k = y_k − f₋ₖ(x_k)` from
+/// a brute-force refit. Checked with and without a linear tail at a fixed ε (no nugget), to
+/// 1e-6 relative (κ ≈ 1e8 here: the difference `1 − aᵀa` loses about 8 digits).
+#[test]
+fn val_kriging_variance_at_a_left_out_sample_is_rippas_ratio() {
+    let (s, pts, vals) = design(30, 91);
+    for tail in [PolynomialTail::None, PolynomialTail::Linear] {
+        let params = RbfParams {
+            tail,
+            ..RbfParams::fixed(2.5)
+        };
+        let full = RbfModel::fit(&s, &pts, &vals, &params).unwrap();
+        assert_eq!(full.fit_info().nugget, 0.0);
+        for k in [0, 7, 19, 29] {
+            let mut p = pts.clone();
+            let mut v = vals.clone();
+            let xk = p.remove(k);
+            let yk = v.remove(k);
+            let reduced = RbfModel::fit(&s, &p, &v, &params).unwrap();
+            let e = yk - reduced.predict(&xk).unwrap();
+            let expected = e / full.weights()[k];
+            let got = reduced
+                .sigma_evaluator()
+                .unwrap()
+                .kriging_variance(&xk)
+                .unwrap();
+            assert!(
+                (got - expected).abs() <= 1e-6 * expected.abs(),
+                "{tail:?}, sample {k}: v = {got:e}, e/c = {expected:e}"
+            );
+            // At a sample of its own fit the variance vanishes.
+            let at_sample = full
+                .sigma_evaluator()
+                .unwrap()
+                .kriging_variance(&xk)
+                .unwrap();
+            assert!(at_sample <= 1e-6, "{at_sample:e}");
+        }
+    }
+}
+
+/// σ on a field with solver-like noise: a smooth landing-mass field plus seeded errors of
+/// 0.5 kg in one half of the domain and 0.05 kg in the other (optimal-control answers are
+/// noisier in some regions than others). On 200 held-out points the fraction of errors within
+/// 2σ must be ≥ 0.9 (0.954 for a calibrated Gaussian σ; 0.9 leaves the sampling spread of 200
+/// points, ±0.015, and the non-Gaussian noise) and the mean 2σ at most 3 × the RMSE (not
+/// merely wide); σ grows away from the samples; σ survives `surrogate.json` bit for bit.
+#[test]
+fn val_sigma_is_calibrated_on_held_out_points_and_follows_the_noise() {
+    let s = spec();
+    let mut rng = ChaCha8Rng::seed_from_u64(2027);
+    let noise = |u: &[f64], rng: &mut ChaCha8Rng| {
+        let level = if u[2] < 0.5 { 0.5 } else { 0.05 };
+        level * (rng.gen::<f64>() + rng.gen::<f64>() + rng.gen::<f64>() - 1.5) * 2.0
+    };
+    let mut pts = Vec::new();
+    let mut vals = Vec::new();
+    for u in lhs_unit(120, 3, &mut rng) {
+        let x = to_phys(&s, &u);
+        vals.push(field(&s, &x) + noise(&u, &mut rng));
+        pts.push(x);
+    }
+    let model = RbfModel::fit(&s, &pts, &vals, &RbfParams::default()).unwrap();
+    let mut test = Vec::new();
+    let mut truth = Vec::new();
+    for u in uniform_unit(200, 3, &mut rng) {
+        let u: Vec<f64> = u.iter().map(|v| 0.05 + 0.9 * v).collect();
+        let x = to_phys(&s, &u);
+        truth.push(field(&s, &x) + noise(&u, &mut rng));
+        test.push(x);
+    }
+    let m = validate(&model, &test, &truth).unwrap();
+    let within = m.within_2_sigma.unwrap();
+    let mean_2s = 2.0 * m.mean_sigma.unwrap();
+    assert!(within >= 0.9, "{m:?}");
+    assert!(mean_2s <= 3.0 * m.rmse, "{m:?}");
+    let mut ev = model.sigma_evaluator().unwrap();
+    // Outside the box, half a side beyond a corner, σ exceeds its mean over the test points.
+    let far = to_phys(&s, &[1.5, 1.5, 1.5]);
+    assert!(ev.predict(&far).unwrap().1 > m.mean_sigma.unwrap(), "{m:?}");
+    let back = Surrogate::from_json_str(&Surrogate::new(model.clone()).to_json(), "m").unwrap();
+    let mut ev2 = back.model().sigma_evaluator().unwrap();
+    for x in test.iter().take(20) {
+        assert_eq!(
+            ev.predict(x).unwrap().1.to_bits(),
+            ev2.predict(x).unwrap().1.to_bits()
+        );
+    }
+}

@@ -99,6 +99,15 @@ pub enum SamplingError {
         max: usize,
     },
 
+    /// A distribution's parameters are unusable (lengths, non-finite values, a covariance that
+    /// is not symmetric positive semi-definite).
+    #[error("{name}: {reason}")]
+    BadDistribution {
+        /// Which parameter (`covariance`, `sigma`).
+        name: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
     /// A real-valued parameter outside its admissible range.
     #[error("parameter {name} = {value} is invalid: expected {expected}")]
     InvalidParameter {

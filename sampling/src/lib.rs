@@ -19,6 +19,10 @@
 //!   [`Design`] holds per-part LHS, vertices and test points merged into one list in which
 //!   shared vertices appear once and name all their parts.
 //!
+//! # Normal distribution
+//! Φ, seeded multivariate normal draws, Wilson score intervals and percentiles for Monte-Carlo
+//! dispersion studies — see [`normal`].
+//!
 //! # Metrics
 //! Centred L2 discrepancy (Hickernell 1998, Math. Comp. 67, 299–322), minimum distance and
 //! φ_p — see [`metrics`].
@@ -45,6 +49,7 @@ pub mod domain;
 pub mod error;
 pub mod lhs;
 pub mod metrics;
+pub mod normal;
 mod optimise;
 pub mod test_points;
 

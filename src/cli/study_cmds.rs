@@ -214,6 +214,7 @@ pub fn fit_study_cmd(dir: &Path) -> Result<()> {
         dir.join(crate::study::run::SURROGATE_FILE).display()
     );
     println!("{}", rep.shape_summary());
+    println!("{}", rep.sigma_summary());
     Ok(())
 }
 

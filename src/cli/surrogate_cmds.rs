@@ -412,6 +412,13 @@ fn print_fit(
     );
     println!("condition number = {:.3e}", info.condition_number);
     println!("nugget = {:.3e}", info.nugget);
+    match (model.sigma_scale(), model.sigma_coverage_factor()) {
+        (Ok(s), Ok(c)) => println!(
+            "predictive σ: local error level from the LOOCV errors, kriging scale {s:.3e}{u}, \
+             coverage factor {c:.2} (2σ covers 95 % of the LOOCV errors)"
+        ),
+        (Err(e), _) | (_, Err(e)) => println!("predictive σ: not available ({e})"),
+    }
 }
 
 /// Mass-balance and feasibility rules of a loaded model (see the module docs).
@@ -426,8 +433,15 @@ struct Evaluation<'a> {
 /// One evaluated point.
 struct Answer {
     value: f64,
+    /// Predictive standard deviation of `value` (`None` when the variance factors of the
+    /// model could not be built).
+    sigma: Option<f64>,
     masses: Option<(f64, f64)>,
+    /// The feasibility margin (against its threshold) and its σ.
+    margin: Option<(f64, Option<f64>)>,
     feasible: Option<bool>,
+    /// `Φ(margin / σ_margin)` (0 where the failed-neighbour veto applies).
+    feasible_probability: Option<f64>,
     in_domain: bool,
 }
 
@@ -437,6 +451,25 @@ fn metadata_number(sur: &Surrogate, key: &str) -> Option<f64> {
         .and_then(|v| v.as_f64())
         .or_else(|| md.get("vehicle")?.get(key)?.as_f64())
         .filter(|v| v.is_finite() && *v > 0.0)
+}
+
+/// The name of the σ of a quantity: `sigma` before a unit suffix (`landing_mass_kg` →
+/// `landing_mass_sigma_kg`), else `_sigma` appended.
+fn sigma_name(name: &str) -> String {
+    let unit = unit_of(name);
+    match name.rsplit_once('_') {
+        Some((stem, suffix)) if !unit.is_empty() && !stem.is_empty() => {
+            // `_m_s` is a two-part suffix.
+            match stem
+                .strip_suffix("_m")
+                .filter(|_| suffix == "s" && unit == "m/s")
+            {
+                Some(stem2) => format!("{stem2}_sigma_m_s"),
+                None => format!("{stem}_sigma_{suffix}"),
+            }
+        }
+        _ => format!("{name}_sigma"),
+    }
 }
 
 impl<'a> Evaluation<'a> {
@@ -466,36 +499,72 @@ impl<'a> Evaluation<'a> {
         self.is_study() || self.sur.feasibility().is_some()
     }
 
-    /// Extra CSV columns after the output's.
-    fn extra_columns(&self) -> Vec<&'static str> {
+    /// The key of the margin: `margin_kg` for study models and kg-valued feasibility models.
+    fn margin_name(&self) -> &'static str {
+        match self.sur.feasibility() {
+            Some(f) if f.margin().output().unit != "kg" => "margin",
+            _ => "margin_kg",
+        }
+    }
+
+    /// Extra CSV columns after the output's, and the σ columns after `in_domain`.
+    fn extra_columns(&self) -> (Vec<&'static str>, Vec<String>) {
         let mut c = Vec::new();
+        let mut sigma = Vec::new();
         match self.output() {
             "landing_mass_kg" => c.push("propellant_kg"),
             "propellant_kg" => c.push("landing_mass_kg"),
             _ => {}
         }
+        if self.is_study() {
+            sigma.push("propellant_sigma_kg".to_string());
+        } else {
+            sigma.push(sigma_name(self.output()));
+        }
         if self.reports_feasible() {
             c.push("feasible");
+            sigma.push("feasible_probability".to_string());
         }
-        c
+        (c, sigma)
     }
 
-    fn answer(&self, x: &[f64], value: f64, margin: Option<f64>) -> Answer {
+    /// The answer at `x` from the prediction `(value, σ)` and, for a file with a feasibility
+    /// model, the predicted margin `(m, σ_m)`.
+    fn answer(
+        &self,
+        x: &[f64],
+        (value, sigma): (f64, Option<f64>),
+        margin: Option<(f64, Option<f64>)>,
+    ) -> Answer {
         let masses = match self.output() {
             "landing_mass_kg" => Some((value, self.meco_mass_kg - value)),
             "propellant_kg" => Some((self.meco_mass_kg - value, value)),
             _ => None,
         };
-        let feasible = match (self.sur.feasibility(), masses) {
-            (Some(f), _) => margin.map(|m| m >= f.threshold()),
-            (None, Some((landing, _))) => Some(landing >= self.dry_mass_kg),
+        let margin = match (self.sur.feasibility(), masses) {
+            (Some(f), _) => margin.map(|(m, s)| (m - f.threshold(), s)),
+            (None, Some((landing, _))) => Some((landing - self.dry_mass_kg, sigma)),
             (None, None) => None,
-        }
-        .map(|f| f && !(self.has_failed_points && nearest_is_failed(self.sur, x)));
+        };
+        let vetoed = self.has_failed_points && nearest_is_failed(self.sur, x);
+        let feasible = margin.map(|(m, _)| m >= 0.0 && !vetoed);
+        let feasible_probability = margin.and_then(|(m, s)| {
+            let s = s?;
+            Some(if vetoed {
+                0.0
+            } else if s > 0.0 {
+                mecomap_sampling::normal::cdf(m / s)
+            } else {
+                f64::from(u8::from(m >= 0.0))
+            })
+        });
         Answer {
             value,
+            sigma,
             masses,
+            margin,
             feasible,
+            feasible_probability,
             in_domain: self.sur.model().in_domain(x),
         }
     }
@@ -570,22 +639,34 @@ fn query_point(sur: &Surrogate, path: &Path, given: [Option<f64>; 4], json: bool
         }
     }
     let ev = Evaluation::new(sur);
-    let value = m.predict(&x)?;
-    let margin = sur
-        .feasibility()
-        .map(|f| f.margin().predict(&x))
-        .transpose()?;
-    let a = ev.answer(&x, value, margin);
+    let a = ev.answer(&x, with_sigma(m, &x)?, feasibility_margin(sur, &x)?);
     let out_name = ev.output().to_string();
     if json {
         let mut obj = serde_json::Map::new();
-        obj.insert(out_name, value.into());
+        obj.insert(out_name.clone(), a.value.into());
+        if let Some(s) = a.sigma {
+            obj.insert(sigma_name(&out_name), s.into());
+        }
         if let Some((landing, prop)) = a.masses {
             obj.insert("landing_mass_kg".into(), landing.into());
             obj.insert("propellant_kg".into(), prop.into());
+            if let Some(s) = a.sigma {
+                obj.insert("landing_mass_sigma_kg".into(), s.into());
+                obj.insert("propellant_sigma_kg".into(), s.into());
+            }
+        }
+        if let Some((mg, s)) = a.margin {
+            let name = ev.margin_name();
+            obj.insert(name.into(), mg.into());
+            if let Some(s) = s {
+                obj.insert(sigma_name(name), s.into());
+            }
         }
         if let Some(f) = a.feasible {
             obj.insert("feasible".into(), f.into());
+        }
+        if let Some(p) = a.feasible_probability {
+            obj.insert("feasible_probability".into(), p.into());
         }
         obj.insert("in_domain".into(), a.in_domain.into());
         let inputs: serde_json::Map<_, _> = names
@@ -613,16 +694,28 @@ fn query_point(sur: &Surrogate, path: &Path, given: [Option<f64>; 4], json: bool
             .zip(&x)
             .map(|(a, v)| format!("{} = {v}{}", a.name, unit(&a.unit)))
             .collect();
-        let mut line = format!("{out_name} = {:.3}{}", a.value, unit(&m.output().unit));
+        let pm = |s: Option<f64>, u: &str| s.map_or(String::new(), |s| format!(" ± {s:.3}{u}"));
+        let out_unit = unit(&m.output().unit);
+        let mut line = format!("{out_name} = {:.3}{}{out_unit}", a.value, pm(a.sigma, ""));
         if let Some((landing, prop)) = a.masses {
             if out_name == "landing_mass_kg" {
-                let _ = write!(line, ", propellant_kg = {prop:.3} kg");
+                let _ = write!(line, ", propellant_kg = {prop:.3}{} kg", pm(a.sigma, ""));
             } else {
-                let _ = write!(line, ", landing_mass_kg = {landing:.3} kg");
+                let _ = write!(
+                    line,
+                    ", landing_mass_kg = {landing:.3}{} kg",
+                    pm(a.sigma, "")
+                );
             }
+        }
+        if a.sigma.is_some() {
+            line.push_str(" (± 1σ)");
         }
         if let Some(f) = a.feasible {
             line.push_str(if f { ", feasible" } else { ", infeasible" });
+        }
+        if let Some(p) = a.feasible_probability {
+            let _ = write!(line, " (probability {p:.3})");
         }
         let _ = write!(line, " at {}", at.join(", "));
         line.push_str(if a.in_domain {
@@ -635,34 +728,78 @@ fn query_point(sur: &Surrogate, path: &Path, given: [Option<f64>; 4], json: bool
     Ok(())
 }
 
+/// The prediction and, when the model's variance factors can be built, its σ.
+fn with_sigma(m: &RbfModel, x: &[f64]) -> Result<(f64, Option<f64>)> {
+    Ok(match m.predict_with_sigma(x) {
+        Ok((v, s)) => (v, Some(s)),
+        Err(SurrogateError::Singular { .. }) => (m.predict(x)?, None),
+        Err(e) => return Err(e.into()),
+    })
+}
+
+/// The feasibility model's margin and its σ at `x`, for a file that has one.
+fn feasibility_margin(sur: &Surrogate, x: &[f64]) -> Result<Option<(f64, Option<f64>)>> {
+    sur.feasibility()
+        .map(|f| with_sigma(f.margin(), x))
+        .transpose()
+}
+
+/// The fast evaluator of a model's prediction with its σ, or of the prediction alone when
+/// the variance factors cannot be built.
+enum PointEvaluator<'m> {
+    WithSigma(crate::surrogate::SigmaEvaluator<'m>),
+    Mean(crate::surrogate::Evaluator<'m>),
+}
+
+impl<'m> PointEvaluator<'m> {
+    fn new(m: &'m RbfModel) -> Self {
+        match m.sigma_evaluator() {
+            Ok(e) => Self::WithSigma(e),
+            Err(_) => Self::Mean(m.evaluator()),
+        }
+    }
+
+    fn predict(&mut self, x: &[f64]) -> crate::surrogate::Result<(f64, Option<f64>)> {
+        match self {
+            Self::WithSigma(e) => e.predict(x).map(|(v, s)| (v, Some(s))),
+            Self::Mean(e) => e.predict(x).map(|v| (v, None)),
+        }
+    }
+}
+
 fn query_table(sur: &Surrogate, inp: &Path, out: &Path) -> Result<()> {
     let m = sur.model();
     let names: Vec<&str> = m.inputs().iter().map(|a| a.name.as_str()).collect();
     let table = read_csv(inp)?;
     let points = table.points(inp, &names)?;
     let ev = Evaluation::new(sur);
-    let mut model_ev = m.evaluator();
+    let mut model_ev = PointEvaluator::new(m);
     let mut margin_ev = sur
         .feasibility()
         .map(FeasibilityModel::margin)
-        .map(RbfModel::evaluator);
+        .map(PointEvaluator::new);
 
     let mut text = String::with_capacity(64 * (points.len() + 1));
     text.push_str(&names.join(","));
     let _ = write!(text, ",{}", ev.output());
-    for c in ev.extra_columns() {
+    let (extra, sigma_cols) = ev.extra_columns();
+    for c in extra {
         let _ = write!(text, ",{c}");
     }
-    text.push_str(",in_domain\n");
+    text.push_str(",in_domain");
+    for c in &sigma_cols {
+        let _ = write!(text, ",{c}");
+    }
+    text.push('\n');
+    let nan_or = |v: Option<f64>| v.unwrap_or(f64::NAN);
     for (x, (line, _)) in points.iter().zip(&table.rows) {
-        let value = model_ev
-            .predict(x)
-            .with_context(|| format!("`{}`, line {line}", inp.display()))?;
+        let at = || format!("`{}`, line {line}", inp.display());
+        let value = model_ev.predict(x).with_context(at)?;
         let margin = margin_ev
             .as_mut()
             .map(|e| e.predict(x))
             .transpose()
-            .with_context(|| format!("`{}`, line {line}", inp.display()))?;
+            .with_context(at)?;
         let a = ev.answer(x, value, margin);
         for (i, v) in x.iter().enumerate() {
             if i > 0 {
@@ -683,7 +820,11 @@ fn query_table(sur: &Surrogate, inp: &Path, out: &Path) -> Result<()> {
         if let Some(f) = a.feasible {
             let _ = write!(text, ",{f}");
         }
-        let _ = writeln!(text, ",{}", a.in_domain);
+        let _ = write!(text, ",{},{}", a.in_domain, nan_or(a.sigma));
+        if ev.reports_feasible() {
+            let _ = write!(text, ",{}", nan_or(a.feasible_probability));
+        }
+        text.push('\n');
     }
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)

@@ -77,6 +77,17 @@ pub struct FitReport {
     pub anisotropic_loocv_rmse_kg: Option<f64>,
     /// Anisotropic fit: test RMSE, kg.
     pub anisotropic_test_rmse_kg: Option<f64>,
+    /// Kriging scale of the predictive standard deviation σ of the kept fit, kg (how σ grows
+    /// away from the samples; `None` when the variance factors could not be built).
+    pub sigma_scale_kg: Option<f64>,
+    /// Coverage factor of σ (2σ covers 95.45 % of the leave-one-out errors).
+    pub sigma_coverage_factor: Option<f64>,
+    /// Fraction of the test points whose error is within 1σ.
+    pub test_within_1_sigma: Option<f64>,
+    /// Fraction of the test points whose error is within 2σ.
+    pub test_within_2_sigma: Option<f64>,
+    /// Mean 2σ over the test points, kg.
+    pub test_mean_2_sigma_kg: Option<f64>,
 }
 
 impl FitReport {
@@ -101,6 +112,27 @@ impl FitReport {
             _ => "anisotropic: not fitted".to_string(),
         };
         format!("{iso}\n{an}\nkept: {}", self.shape_kept)
+    }
+
+    /// One line on the predictive σ and its calibration on the test points.
+    pub fn sigma_summary(&self) -> String {
+        let (Some(s), Some(c)) = (self.sigma_scale_kg, self.sigma_coverage_factor) else {
+            return "predictive σ: not available (variance factors could not be built)".into();
+        };
+        match (
+            self.test_within_1_sigma,
+            self.test_within_2_sigma,
+            self.test_mean_2_sigma_kg,
+        ) {
+            (Some(w1), Some(w2), Some(m2)) => format!(
+                "predictive σ (kriging scale {s:.3} kg, coverage factor {c:.2}): {:.0} % of the test errors within 1σ, {:.0} % \
+                 within 2σ; mean 2σ {m2:.3} kg = {:.2} × test RMSE",
+                100.0 * w1,
+                100.0 * w2,
+                m2 / self.test_rmse_kg
+            ),
+            _ => format!("predictive σ (kriging scale {s:.3} kg, coverage factor {c:.2}): no test points to check it on"),
+        }
     }
 }
 
@@ -291,6 +323,11 @@ pub fn fit_study(
         anisotropic_input_scales: an_scales,
         anisotropic_loocv_rmse_kg: an_loocv,
         anisotropic_test_rmse_kg: an_test,
+        sigma_scale_kg: model.sigma_scale().ok(),
+        sigma_coverage_factor: model.sigma_coverage_factor().ok(),
+        test_within_1_sigma: metrics.as_ref().and_then(|m| m.within_1_sigma),
+        test_within_2_sigma: metrics.as_ref().and_then(|m| m.within_2_sigma),
+        test_mean_2_sigma_kg: metrics.as_ref().and_then(|m| m.mean_sigma).map(|s| 2.0 * s),
     };
     let mut s = Surrogate::new(model);
     let md = s.metadata_mut();

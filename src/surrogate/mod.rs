@@ -77,7 +77,9 @@
 //! - [`loocv`]: Rippa's LOOCV errors and the search in log ε;
 //! - [`aniso`]: one shape parameter per input, `φ(‖S(z − z_i)‖)` with `S = diag(s_a)`, by a
 //!   LOOCV compass search from the isotropic optimum;
-//! - [`validation`]: held-out metrics (RMSE, max error, R²);
+//! - `variance` (private): the predictive standard deviation σ(x) (universal-kriging variance,
+//!   scale calibrated on the leave-one-out residuals);
+//! - [`validation`]: held-out metrics (RMSE, max error, R², σ calibration);
 //! - [`persist`]: the versioned `surrogate.json` schema (v1);
 //! - [`mod@bench`]: evaluation-throughput benchmark.
 
@@ -90,11 +92,12 @@ pub mod persist;
 pub mod rbf;
 pub mod spec;
 pub mod validation;
+mod variance;
 
 pub use bench::{eval_throughput, ThroughputReport};
 pub use loocv::{rippa_loo_errors, shape_scan, ShapeCandidate};
 pub use persist::{FeasibilityModel, Surrogate, SCHEMA_NAME, SCHEMA_VERSION};
-pub use rbf::{validate, Evaluator, RbfModel};
+pub use rbf::{validate, Evaluator, RbfModel, SigmaEvaluator};
 pub use spec::{
     AnisotropicSearch, FitInfo, InputAxis, ModelSpec, Normalisation, OutputInfo, PolynomialTail,
     RbfParams, Shape, ShapeSearch, ShapeSelection, SolverKind,

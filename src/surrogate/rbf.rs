@@ -22,7 +22,9 @@ use super::spec::{
     Normalisation, OutputInfo, PolynomialTail, RbfParams, Shape, ShapeSelection,
 };
 use super::validation::ValidationMetrics;
+use super::variance::{Variance, VarianceInput};
 use super::{Result, SurrogateError};
+use std::sync::{Arc, OnceLock};
 
 /// A fitted Gaussian RBF surrogate (immutable; build it with [`RbfModel::fit`] or load it with
 /// [`super::Surrogate::load`]).
@@ -43,6 +45,27 @@ pub struct RbfModel {
     input_scales: Vec<f64>,
     fit: FitInfo,
     validation: Option<ValidationMetrics>,
+    /// The kriging-variance factors, built on first use from the fields above.
+    variance: VarianceCache,
+}
+
+/// Lazily built kriging-variance factors of a model ([`super::variance`]); a cache of what the
+/// model stores, so it takes no part in equality.
+#[derive(Clone, Default)]
+struct VarianceCache(OnceLock<std::result::Result<Arc<Variance>, String>>);
+
+impl PartialEq for VarianceCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for VarianceCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VarianceCache")
+            .field("built", &self.0.get().is_some())
+            .finish()
+    }
 }
 
 /// The raw parts of a model, as stored in a file; checked by [`RbfModel::from_parts`].
@@ -195,6 +218,7 @@ impl RbfModel {
             input_scales: data.scales,
             fit,
             validation: None,
+            variance: VarianceCache::default(),
         }
     }
 
@@ -295,6 +319,7 @@ impl RbfModel {
             input_scales: p.input_scales,
             fit: p.fit,
             validation: p.validation,
+            variance: VarianceCache::default(),
         })
     }
 
@@ -454,6 +479,76 @@ impl RbfModel {
         Ok(())
     }
 
+    /// The samples whose leave-one-out residual entered the LOOCV cost: all, or all but the
+    /// corners of the normalised box when the fit left those out (as [`FitInfo`] records).
+    fn loocv_scored(&self) -> Vec<bool> {
+        let d = self.dims();
+        let corner: Vec<bool> = self
+            .centres
+            .chunks_exact(d)
+            .map(|c| c.iter().all(|v| v.abs() <= 1e-9 || (v - 1.0).abs() <= 1e-9))
+            .collect();
+        let non_corners = corner.iter().filter(|c| !**c).count();
+        if self.fit.loocv_scored_samples == non_corners && non_corners > 0 {
+            corner.iter().map(|c| !c).collect()
+        } else {
+            vec![true; corner.len()]
+        }
+    }
+
+    fn variance(&self) -> Result<&Variance> {
+        let v = self.variance.0.get_or_init(|| {
+            let zk = scale_rows(&self.centres, &self.input_scales);
+            Variance::new(&VarianceInput {
+                z: &self.centres,
+                zk: &zk,
+                d: self.dims(),
+                epsilon: self.epsilon,
+                nugget: self.fit.nugget,
+                tail: self.tail,
+                weights: &self.weights,
+                scored: &self.loocv_scored(),
+            })
+            .map(Arc::new)
+        });
+        v.as_deref().map_err(|reason| SurrogateError::Singular {
+            epsilon: self.epsilon,
+            reason: format!("predictive σ: {reason}"),
+        })
+    }
+
+    /// The kriging scale of the predictive standard deviation (output units, `c·s` of
+    /// [`super::variance`]): how much σ grows away from the samples beyond the local error level.
+    pub fn sigma_scale(&self) -> Result<f64> {
+        Ok(self.variance()?.scale())
+    }
+
+    /// The coverage factor `c` of σ: how much the σ of the error model is widened (or
+    /// narrowed) so that 2σ covers 95.45 % of the leave-one-out errors ([`super::variance`]).
+    pub fn sigma_coverage_factor(&self) -> Result<f64> {
+        Ok(self.variance()?.coverage())
+    }
+
+    /// The bandwidth `h` of σ's local error level, in normalised kernel coordinates.
+    pub fn sigma_bandwidth(&self) -> Result<f64> {
+        Ok(self.variance()?.bandwidth())
+    }
+
+    /// An evaluator of the prediction and its standard deviation σ (output units), holding
+    /// scratch buffers; builds the variance factors on first use (one `n × n` Cholesky).
+    pub fn sigma_evaluator(&self) -> Result<SigmaEvaluator<'_>> {
+        Ok(SigmaEvaluator {
+            mean: self.evaluator(),
+            variance: self.variance()?,
+            k: vec![0.0; self.n_centres()],
+        })
+    }
+
+    /// Prediction and its standard deviation σ at `x` (physical units), output units.
+    pub fn predict_with_sigma(&self, x: &[f64]) -> Result<(f64, f64)> {
+        self.sigma_evaluator()?.predict(x)
+    }
+
     /// Reference prediction with the library `exp` and no vectorisation (for tests and the
     /// benchmark's accuracy check).
     pub fn predict_reference(&self, x: &[f64]) -> Result<f64> {
@@ -556,6 +651,53 @@ impl Evaluator<'_> {
     }
 }
 
+/// Evaluates the prediction and its standard deviation σ at many points.
+#[derive(Debug, Clone)]
+pub struct SigmaEvaluator<'m> {
+    mean: Evaluator<'m>,
+    variance: &'m Variance,
+    k: Vec<f64>,
+}
+
+impl SigmaEvaluator<'_> {
+    /// `(prediction, σ)` at `x` (physical units), output units; errors as
+    /// [`Evaluator::predict`].
+    pub fn predict(&mut self, x: &[f64]) -> Result<(f64, f64)> {
+        let value = self.kernel_vector(x)?;
+        let sigma = self
+            .variance
+            .sigma(&mut self.k, &self.mean.z, &self.mean.zk);
+        Ok((value, sigma))
+    }
+
+    /// The unit-scale kriging variance `v(x)` (dimensionless, 0 at the samples, → 1 far from
+    /// them; [`super::variance`]).
+    pub fn kriging_variance(&mut self, x: &[f64]) -> Result<f64> {
+        self.kernel_vector(x)?;
+        Ok(self.variance.unit_variance(&mut self.k, &self.mean.z))
+    }
+
+    /// The prediction at `x`, leaving the kernel vector `k_i = φ(‖S(z − z_i)‖)` in `self.k`
+    /// and the (kernel) coordinates in the mean evaluator's buffers.
+    fn kernel_vector(&mut self, x: &[f64]) -> Result<f64> {
+        let value = self.mean.predict(x)?;
+        let m = self.mean.model;
+        let n = m.n_centres();
+        let e2 = m.epsilon * m.epsilon;
+        for (i, k) in self.k.iter_mut().enumerate() {
+            let r2: f64 = self
+                .mean
+                .zk
+                .iter()
+                .enumerate()
+                .map(|(a, v)| (v - m.centres_t[a * n + i]).powi(2))
+                .sum();
+            *k = (-e2 * r2).exp();
+        }
+        Ok(value)
+    }
+}
+
 /// Validates `model` on held-out `points` (physical units) with true `values`.
 pub fn validate(
     model: &RbfModel,
@@ -565,7 +707,16 @@ pub fn validate(
     check_points(points, model.dims(), "test point")?;
     check_values(values, points.len(), "test-point truth")?;
     let pred = model.predict_many(points)?;
-    ValidationMetrics::from_predictions(&pred, values)
+    let metrics = ValidationMetrics::from_predictions(&pred, values)?;
+    // σ is part of the validation when the variance factors can be built.
+    let Ok(mut ev) = model.sigma_evaluator() else {
+        return Ok(metrics);
+    };
+    let sigma = points
+        .iter()
+        .map(|p| ev.predict(p).map(|(_, s)| s))
+        .collect::<Result<Vec<f64>>>()?;
+    metrics.with_sigma(&pred, values, &sigma)
 }
 
 #[cfg(test)]
