@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use mecomap::aero::{AeroCoefficients, AeroModel};
 use mecomap::config::{Config, LhsKind, Strategy};
 use mecomap::report::{
-    compare, drl_landing_map, performance_maps, structure_map, trajectory_spectra, Figures,
-    TrajectoryTrace,
+    compare, drl_landing_map, performance_maps, sigma_maps, structure_map, trajectory_spectra,
+    Figures, TrajectoryTrace,
 };
 use mecomap::study::fit::fit_study;
 use mecomap::study::{SolveRecord, StudyDesign};
@@ -176,6 +176,30 @@ fn report_performance_maps_write_every_slice() {
     let f = performance_maps(&cfg, Strategy::Drl, &s, &recs, &dir).unwrap();
     check_figures(&f, 1 + cfg.maps.drl_altitude_km.len());
     assert!(dir.join("drl_propellant_altitude_85km.png").exists());
+}
+
+/// The uncertainty map: one figure of small multiples with the σ colour bar in kg, the σ's
+/// calibration on the test points in the annotation, and the predicted feasibility boundary in
+/// the legend when the margin changes sign over the slices (the RTLS margin here does); a
+/// surrogate without an infeasible cell draws no boundary entry.
+#[test]
+fn report_sigma_maps_show_sigma_and_the_boundary() {
+    let cfg = quick_cfg();
+    let (s, recs) = study(&cfg, Strategy::Rtls, rtls_margin, &[]);
+    let dir = out_dir("sigma");
+    let f = sigma_maps(&cfg, Strategy::Rtls, &s, &recs, &dir).unwrap();
+    check_figures(&f, 1);
+    let svg = std::fs::read_to_string(dir.join("rtls_propellant_sigma_map.svg")).unwrap();
+    assert!(svg.contains("1σ of the propellant prediction [kg]"));
+    assert!(
+        svg.contains("within 2σ"),
+        "annotation without the calibration"
+    );
+    assert!(svg.contains("predicted feasibility boundary"));
+    let (s, recs) = study(&cfg, Strategy::Rtls, |_, _, _| 300.0, &[]);
+    sigma_maps(&cfg, Strategy::Rtls, &s, &recs, &dir).unwrap();
+    let svg = std::fs::read_to_string(dir.join("rtls_propellant_sigma_map.svg")).unwrap();
+    assert!(!svg.contains("predicted feasibility boundary"));
 }
 
 /// Samples whose re-propagated loads exceed a configured limit by more than the 1 % the

@@ -202,6 +202,22 @@ pub struct HeatmapFigure {
     pub void: VoidStyle,
     /// A short note shown under the title, e.g. "surrogate test RMSE 3.2 kg".
     pub annotation: Option<String>,
+    /// Level lines of other fields on the same axes (e.g. a boundary), drawn over the contours.
+    pub level_lines: Vec<LevelLine>,
+}
+
+/// The `level` line of another field over a heatmap (e.g. a feasibility boundary drawn on an
+/// uncertainty map), listed in the legend under `name`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LevelLine {
+    /// Legend text.
+    pub name: String,
+    /// The field whose level line is drawn (any grid over the same axes).
+    pub grid: Grid2,
+    /// The level.
+    pub level: f64,
+    /// The stroke.
+    pub style: LineStyle,
 }
 
 impl HeatmapFigure {
@@ -223,7 +239,25 @@ impl HeatmapFigure {
             overlays: Vec::new(),
             void: VoidStyle::default(),
             annotation: None,
+            level_lines: Vec::new(),
         }
+    }
+
+    /// Adds the `level` line of `grid`, drawn with `style` and listed in the legend as `name`.
+    pub fn with_level_line(
+        mut self,
+        name: impl Into<String>,
+        grid: Grid2,
+        level: f64,
+        style: LineStyle,
+    ) -> Self {
+        self.level_lines.push(LevelLine {
+            name: name.into(),
+            grid,
+            level,
+            style,
+        });
+        self
     }
 
     /// Adds contour lines.

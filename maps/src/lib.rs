@@ -47,9 +47,9 @@ pub use colour::{category_colour, viridis, ColourScale, Rgb};
 pub use contour::{contour_lines, ContourLine};
 pub use error::{MapsError, Result};
 pub use figure::{
-    Axis, Category, ColourBar, ContourLevels, Contours, Dash, HeatmapFigure, LimitLine, LimitShape,
-    LinePlot, LineStyle, Marker, RegionMapFigure, Scatter, Series, SeriesColour, SmallMultiples,
-    VoidStyle,
+    Axis, Category, ColourBar, ContourLevels, Contours, Dash, HeatmapFigure, LevelLine, LimitLine,
+    LimitShape, LinePlot, LineStyle, Marker, RegionMapFigure, Scatter, Series, SeriesColour,
+    SmallMultiples, VoidStyle,
 };
 pub use grid::{CategoryGrid, Grid2};
 pub use render::{render, render_to_memory, render_with, AnyFigure, RenderOptions, RenderedFiles};

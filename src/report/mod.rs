@@ -7,6 +7,8 @@
 //!   third MECO variable (seed 001 Figs. 6 and 8): small multiples with one colour scale and one
 //!   figure per slice, infeasible cells void, contours, the samples overlaid, the surrogate's
 //!   errors stated.
+//! * [`sigma_maps`] — the 1σ of the propellant prediction on the same slices, with the predicted
+//!   feasibility boundary over it and the σ's calibration on the test points stated.
 //! * [`compare()`] — the feasibility-region comparison of RTLS and DRL (seed 001 Fig. 10) with a
 //!   CSV grid and `summary.json` / `summary.md`.
 //! * [`drl_landing_map`] — where the barge must wait: the DRL landing distance from the launch
@@ -34,7 +36,7 @@ pub use findings::{
     claims, findings_markdown, strategy_findings, Claim, StrategyFindings, Trend, Verdict,
 };
 pub use landing::{drl_landing_map, structure_map};
-pub use performance::performance_maps;
+pub use performance::{performance_maps, sigma_maps};
 pub use spectra::{
     aero_for_corridor, entry_corridor, trajectory_spectra, EntryCorridor, TracePoint,
     TrajectoryTrace,

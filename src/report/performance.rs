@@ -4,11 +4,17 @@
 //! DRL altitude). Cells the surrogate predicts infeasible (ŷ < m_dry, or the nearest design
 //! sample failed) are void. The samples are overlaid on the slice nearest their own third
 //! coordinate.
+//!
+//! The uncertainty map ([`sigma_maps`]) shows, on the same slices, the predictive standard
+//! deviation σ of the propellant (= σ of the landing mass, [`crate::surrogate::RbfModel::predict_with_sigma`])
+//! in every cell, feasible or not, with the feasibility boundary (margin = 0) drawn over it:
+//! where the map can be trusted to a few kilograms and where it cannot.
 
 use std::path::Path;
 
 use mecomap_maps::{
-    Axis, ColourBar, Contours, Grid2, HeatmapFigure, Marker, Rgb, Scatter, SmallMultiples,
+    Axis, ColourBar, Contours, Dash, Grid2, HeatmapFigure, LineStyle, Marker, Rgb, Scatter,
+    SmallMultiples,
 };
 
 use super::{
@@ -229,4 +235,118 @@ pub fn performance_maps(
     ));
     out.files.insert(0, render_fig(&multi, &stem)?);
     Ok(out)
+}
+
+/// Writes `<strategy>_propellant_sigma_map`: small multiples over the slices of `cfg.maps` of
+/// the 1σ of the propellant prediction (kg, one colour scale), with the predicted feasibility
+/// boundary as a contour and the samples overlaid; the annotation states the σ's calibration
+/// on the held-out test points.
+pub fn sigma_maps(
+    cfg: &Config,
+    strategy: Strategy,
+    surrogate: &Surrogate,
+    records: &[SolveRecord],
+    out_dir: &Path,
+) -> Result<Figures> {
+    let name = strategy_title(strategy);
+    check_study_surrogate(surrogate, name)?;
+    let slices = match strategy {
+        Strategy::Rtls => &cfg.maps.rtls_downrange_km,
+        Strategy::Drl => &cfg.maps.drl_altitude_km,
+    };
+    let n = resolution(cfg.maps.resolution)?;
+    let ((v0, v1), (g0, g1)) = vf_bounds(surrogate);
+    let vs = Grid2::linspace(v0, v1, n);
+    let gs = Grid2::linspace(g0, g1, n);
+    let (third_label, third_unit, _) = third_axis(strategy);
+    let model = surrogate.model();
+    let surrogate_err = |what: String| {
+        move |source| ReportError::Surrogate {
+            what: what.clone(),
+            source,
+        }
+    };
+    let mut ev = model
+        .sigma_evaluator()
+        .map_err(surrogate_err(format!("{name} surrogate σ")))?;
+    let dry = crate::study::fit::dry_mass_of(surrogate);
+    let mut fields = Vec::with_capacity(slices.len());
+    for &s in slices {
+        let mut sigma = Vec::with_capacity(n * n);
+        let mut margin = Vec::with_capacity(n * n);
+        for &g in &gs {
+            for &v in &vs {
+                let (y, sd) = ev.predict(&[v, g, s]).map_err(surrogate_err(format!(
+                    "{name} surrogate at ({v} m/s, {g} deg, {s} {third_unit})"
+                )))?;
+                sigma.push(sd);
+                margin.push(y - dry);
+            }
+        }
+        fields.push((s, sigma, margin));
+    }
+    let hi = fields
+        .iter()
+        .flat_map(|f| f.1.iter())
+        .fold(0.0f64, |a, &b| a.max(b));
+    let hi = if hi > 0.0 { hi } else { 1.0 };
+    let mut by_slice: Vec<Vec<&SolveRecord>> = vec![Vec::new(); slices.len()];
+    for r in records {
+        if r.velocity_m_s.is_finite() && r.fpa_deg.is_finite() && r.third.is_finite() {
+            by_slice[nearest_slice(slices, r.third)].push(r);
+        }
+    }
+    let stem = out_dir.join(format!("{}_propellant_sigma_map", strategy.name()));
+    let mut panels = Vec::new();
+    for (k, (s, sigma, margin)) in fields.into_iter().enumerate() {
+        let grid = Grid2::new(vs.clone(), gs.clone(), sigma).map_err(maps_err(&stem))?;
+        let boundary = Grid2::new(vs.clone(), gs.clone(), margin).map_err(maps_err(&stem))?;
+        let mut fig = HeatmapFigure::new(
+            format!("{third_label} {s} {third_unit}"),
+            velocity_axis(),
+            fpa_axis(),
+            ColourBar::new("1σ of the propellant prediction", "kg").with_range(0.0, hi),
+            grid,
+        )
+        .with_contours(Contours::count(6))
+        .with_level_line(
+            "predicted feasibility boundary (margin = 0)",
+            boundary,
+            0.0,
+            LineStyle::new(Rgb(213, 94, 0), 2.0, Dash::Dashed),
+        );
+        for o in sample_overlays(cfg, strategy, &by_slice[k]) {
+            fig = fig.with_overlay(o);
+        }
+        panels.push(fig);
+    }
+    let columns = if panels.len() <= 3 { panels.len() } else { 2 };
+    let mut multi = SmallMultiples::new(
+        format!("{name}: uncertainty of the propellant map (1σ)"),
+        panels,
+        columns.max(1),
+    );
+    multi.annotation = Some(sigma_annotation(surrogate));
+    let mut out = Figures::default();
+    out.files.push(render_fig(&multi, &stem)?);
+    Ok(out)
+}
+
+/// What σ is and how well it held on the test points, for the uncertainty map.
+fn sigma_annotation(surrogate: &Surrogate) -> String {
+    let what =
+        "σ: kriging variance + local LOOCV error level, 2σ covering 95 % of the LOOCV errors";
+    match surrogate.model().validation() {
+        Some(v) => match (v.within_2_sigma, v.mean_sigma) {
+            (Some(w2), Some(ms)) => format!(
+                "{what}; test points: {:.0} % within 2σ, mean σ {:.2} kg, RMSE {:.2} kg ({} pts)",
+                100.0 * w2,
+                ms,
+                v.rmse,
+                v.n_points
+            ),
+            _ => format!("{what}; test points: σ not checked"),
+        },
+        None => format!("{what}; no test points"),
+    }
 }

@@ -420,14 +420,26 @@ pub struct StudyPrediction {
     pub in_domain: bool,
 }
 
+/// A study metadata number, or its default.
+fn metadata_or(s: &Surrogate, key: &str, default: f64) -> f64 {
+    s.metadata()
+        .get(key)
+        .and_then(|v| v.as_f64())
+        .unwrap_or(default)
+}
+
+/// The dry mass a study surrogate was fitted with (metadata `dry_mass_kg`, default 950 kg):
+/// the feasibility margin is `ŷ − m_dry`.
+pub fn dry_mass_of(s: &Surrogate) -> f64 {
+    metadata_or(s, "dry_mass_kg", 950.0)
+}
+
 /// Evaluate a study surrogate at `x` (velocity m/s, FPA deg, downrange or altitude km).
 pub fn predict_study(s: &Surrogate, x: &[f64]) -> crate::surrogate::Result<StudyPrediction> {
     let m = s.model();
     let v = m.predict(x)?;
-    let md = s.metadata();
-    let get = |k: &str, d: f64| md.get(k).and_then(|v| v.as_f64()).unwrap_or(d);
-    let dry = get("dry_mass_kg", 950.0);
-    let meco = get("meco_mass_kg", 2000.0);
+    let dry = dry_mass_of(s);
+    let meco = metadata_or(s, "meco_mass_kg", 2000.0);
     let veto = nearest_is_failed(s, x);
     Ok(StudyPrediction {
         landing_mass_kg: v,

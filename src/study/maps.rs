@@ -43,10 +43,16 @@ pub fn write_study_maps(
         Err(e) => o.skipped.push(format!("{what}: {e}")),
     };
     match surrogate {
-        Some(s) => keep(
-            "performance maps",
-            report::performance_maps(cfg, strategy, s, records, &out),
-        ),
+        Some(s) => {
+            keep(
+                "performance maps",
+                report::performance_maps(cfg, strategy, s, records, &out),
+            );
+            keep(
+                "uncertainty map",
+                report::sigma_maps(cfg, strategy, s, records, &out),
+            );
+        }
         None => o
             .skipped
             .push("performance maps: no surrogate (the fit failed)".into()),

@@ -6,7 +6,7 @@ use super::axes::draw_grid_lines;
 use super::canvas::{Canvas, PxRect, Theme};
 use super::heatmap::{
     check_range, colour_caption, colour_scale, draw_heatmap_content, draw_overlays, fill_cells,
-    grid_has_void, overlay_legend, view, widen,
+    heatmap_legend, overlay_legend, view, widen,
 };
 use super::panel::{
     draw_colour_bar, draw_decorations, draw_legend_rows, layout, legend_height, too_small, Glyph,
@@ -76,7 +76,7 @@ pub(crate) fn draw_heatmap<DB: DrawingBackend>(c: &Canvas<DB>, fig: &HeatmapFigu
         scale,
         caption: colour_caption(fig),
     };
-    let legend = overlay_legend(&fig.overlays, &fig.void, grid_has_void(&fig.grid));
+    let legend = heatmap_legend(fig);
     let spec = heatmap_spec(fig, c.theme.title, side, legend)?;
     let l = layout(c, full_rect(c), &spec)?;
     draw_heatmap_content(c, &l.frame, fig, &scale)?;
@@ -388,7 +388,7 @@ pub(crate) fn draw_multiples<DB: DrawingBackend>(
     // Shared legend at the bottom.
     let mut legend: Vec<LegendEntry> = Vec::new();
     for p in &fig.panels {
-        for e in overlay_legend(&p.overlays, &p.void, grid_has_void(&p.grid)) {
+        for e in heatmap_legend(p) {
             if !legend.iter().any(|q| q.label == e.label) {
                 legend.push(e);
             }

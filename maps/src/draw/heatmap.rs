@@ -56,6 +56,32 @@ pub(crate) fn colour_scale(fig: &HeatmapFigure) -> Result<ColourScale> {
     Ok(ColourScale { min, max })
 }
 
+/// Legend entries of a heatmap: its level lines, overlays and, if labelled and present, void
+/// cells.
+pub(crate) fn heatmap_legend(fig: &HeatmapFigure) -> Vec<LegendEntry> {
+    let mut v: Vec<LegendEntry> = fig
+        .level_lines
+        .iter()
+        .filter(|l| !l.name.is_empty() && crosses(&l.grid, l.level))
+        .map(|l| LegendEntry {
+            glyph: Glyph::Line(l.style),
+            label: l.name.clone(),
+        })
+        .collect();
+    v.extend(overlay_legend(
+        &fig.overlays,
+        &fig.void,
+        grid_has_void(&fig.grid),
+    ));
+    v
+}
+
+/// Whether the finite values of `g` lie on both sides of `level` (so its level line exists).
+fn crosses(g: &Grid2, level: f64) -> bool {
+    let (lo, hi) = g.finite_range();
+    lo < level && hi > level
+}
+
 /// Legend entries of the overlays and, if labelled and present, of void cells.
 pub(crate) fn overlay_legend(
     overlays: &[Scatter],
@@ -220,6 +246,13 @@ pub(crate) fn draw_heatmap_content<DB: DrawingBackend>(
                 Rgb(30, 30, 30),
                 false,
             )?;
+        }
+    }
+    for ll in &fig.level_lines {
+        for line in contour_lines(&ll.grid, ll.level) {
+            for piece in frame.clip_polyline(&line.points) {
+                c.styled_polyline(&piece, ll.style)?;
+            }
         }
     }
     draw_overlays(c, frame, &fig.overlays)
