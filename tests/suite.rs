@@ -15,6 +15,7 @@ mod cli_fit_parquet;
 mod cli_fit_query;
 mod cli_fqa;
 mod cli_solve;
+mod dispersion;
 mod dynamics_jacobian;
 mod fuzz;
 mod readme_examples;

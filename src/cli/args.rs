@@ -177,6 +177,21 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+    /// Dispersion of the MECO state about a nominal point of a saved study: probability of a
+    /// feasible landing, propellant percentiles, a re-solved subsample, figures.
+    Dispersion {
+        /// Dispersion file (TOML, e.g. configs/dispersion.toml).
+        config: PathBuf,
+        /// Output folder (default: results/<config name>).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Worker threads of the verification solves (default: all cores).
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Merge sharded study folders.
     Merge {
         /// Shard folders.

@@ -100,6 +100,12 @@ pub fn dispatch(cmd: super::Cli) -> Result<()> {
             out,
         } => super::study_cmds::compare_cmd(&rtls_dir, &drl_dir, &out).map(|_| ()),
         Command::Merge { dirs, out } => merge_cmd(&dirs, &out),
+        Command::Dispersion {
+            config,
+            out,
+            jobs,
+            quiet,
+        } => super::study_cmds::dispersion_cmd(&config, out.as_deref(), jobs, quiet),
         Command::Fqa { config, out } => fqa_cmd(config.as_deref(), &out),
         Command::Bench {
             what,

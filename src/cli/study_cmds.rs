@@ -270,3 +270,70 @@ pub fn compare_cmd(rtls: &Path, drl: &Path, out: &Path) -> Result<crate::report:
     }
     Ok(s)
 }
+
+/// `mecomap dispersion CONFIG [--out DIR] [--jobs N] [--quiet]`.
+pub fn dispersion_cmd(
+    config: &Path,
+    out: Option<&Path>,
+    jobs: Option<usize>,
+    quiet: bool,
+) -> Result<()> {
+    use crate::study::dispersion::{headline, run_dispersion};
+    let dcfg = crate::config::dispersion::DispersionConfig::from_file(config)?;
+    if jobs == Some(0) {
+        anyhow::bail!("--jobs: expected at least 1 worker");
+    }
+    let out = out.map(Path::to_path_buf).unwrap_or_else(|| {
+        let stem = config
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "dispersion".into());
+        PathBuf::from("results").join(stem)
+    });
+    let study_cfg = crate::study::run::study_config(&dcfg.study)?;
+    let opts = BatchOptions {
+        jobs: jobs.unwrap_or(0),
+        time_budget_s: study_cfg.solver.time_budget_s,
+        retries: study_cfg.solver.multistarts as usize,
+        progress: !quiet,
+        ..BatchOptions::default()
+    };
+    eprintln!(
+        "mecomap dispersion {} → {} ({} draws, {} re-solved)",
+        config.display(),
+        out.display(),
+        dcfg.samples,
+        dcfg.verify
+    );
+    let o = run_dispersion(&dcfg, config, &out, &opts)?;
+    let s = &o.summary;
+    println!("{}", headline(s));
+    println!(
+        "propellant required: P50 {:.1} kg, P95 {:.1} kg, P99 {:.1} kg (mean {:.1} kg; mean 1σ of \
+         the surrogate {:.2} kg; {:.1} % of the draws outside the study's domain)",
+        s.propellant_p50_kg,
+        s.propellant_p95_kg,
+        s.propellant_p99_kg,
+        s.propellant_mean_kg,
+        s.mean_sigma_kg,
+        100.0 * s.outside_domain_fraction
+    );
+    if let Some(v) = &s.verified {
+        println!(
+            "verified: {} of {} re-solved draws with a margin; errors within 1σ: {:.0} %, within \
+             2σ: {:.0} %; RMS error {:.2} kg (max {:.2} kg); feasibility verdicts agree: {:.0} %",
+            v.solved,
+            v.requested,
+            100.0 * v.within_1_sigma,
+            100.0 * v.within_2_sigma,
+            v.rmse_kg,
+            v.max_abs_error_kg,
+            100.0 * v.feasibility_agreement
+        );
+    }
+    for f in &o.skipped {
+        println!("  skipped {f}");
+    }
+    println!("wrote {} files to {}", o.files.len(), out.display());
+    Ok(())
+}

@@ -7,6 +7,7 @@
 //! out-of-range values with a [`ConfigError`] that names the file, the dotted key and what was
 //! expected. The configuration reference (`docs/models.md`) lists every key with its unit and default.
 
+pub mod dispersion;
 mod validate;
 
 use serde::{Deserialize, Serialize};
@@ -736,6 +737,29 @@ fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
+/// Deserialises TOML `text` into `T`; a syntax error or a bad key is a [`ConfigError`] naming
+/// `file`, the line and the dotted key.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T> {
+    let de = toml::de::Deserializer::parse(text).map_err(|e| ConfigError::Syntax {
+        file: file.to_path_buf(),
+        line: line_of(text, e.span()),
+        message: one_line(e.message()),
+    })?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let key = match e.path().to_string() {
+            root if root == "." => "(top level)".to_string(),
+            path => path,
+        };
+        let inner = e.into_inner();
+        ConfigError::Key {
+            file: file.to_path_buf(),
+            line: line_of(text, inner.span()),
+            key,
+            message: one_line(inner.message()),
+        }
+    })
+}
+
 impl Config {
     /// Read, parse and validate a configuration file.
     pub fn from_file(path: &Path) -> Result<Self> {
@@ -750,21 +774,7 @@ impl Config {
 
     /// Parse and validate TOML text; `file` names the source in errors.
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self> {
-        let de = toml::de::Deserializer::parse(text).map_err(|e| ConfigError::Syntax {
-            file: file.to_path_buf(),
-            line: line_of(text, e.span()),
-            message: one_line(e.message()),
-        })?;
-        let cfg: Config = serde_path_to_error::deserialize(de).map_err(|e| {
-            let key = e.path().to_string();
-            let inner = e.into_inner();
-            ConfigError::Key {
-                file: file.to_path_buf(),
-                line: line_of(text, inner.span()),
-                key,
-                message: one_line(inner.message()),
-            }
-        })?;
+        let cfg: Config = parse_toml(text, file)?;
         cfg.validate().map_err(|violation| ConfigError::Invalid {
             file: file.to_path_buf(),
             violation,

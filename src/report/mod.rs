@@ -9,6 +9,8 @@
 //!   errors stated.
 //! * [`sigma_maps`] — the 1σ of the propellant prediction on the same slices, with the predicted
 //!   feasibility boundary over it and the σ's calibration on the test points stated.
+//! * [`dispersion_figures`] — a dispersion study: the propellant histogram with its percentiles,
+//!   the dispersed points over the propellant map, the probability-of-feasibility map.
 //! * [`compare()`] — the feasibility-region comparison of RTLS and DRL (seed 001 Fig. 10) with a
 //!   CSV grid and `summary.json` / `summary.md`.
 //! * [`drl_landing_map`] — where the barge must wait: the DRL landing distance from the launch
@@ -26,12 +28,14 @@
 //! same cells the maps draw, so the fractions of all categories sum to one.
 
 mod compare;
+mod dispersion;
 mod findings;
 mod landing;
 mod performance;
 mod spectra;
 
 pub use compare::{compare, CompareSummary, GridInfo, Region, RegionFraction};
+pub use dispersion::{dispersion_figures, DispersionPlotData};
 pub use findings::{
     claims, findings_markdown, strategy_findings, Claim, StrategyFindings, Trend, Verdict,
 };

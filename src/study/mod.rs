@@ -1,7 +1,9 @@
 //! The study pipeline: the design of experiments of each strategy ([`crate::batch::design`]),
-//! the batch of solves, the surrogate fit, the maps and the comparison.
+//! the batch of solves, the surrogate fit, the maps and the comparison; and the studies built
+//! on a saved one: the MECO dispersion ([`dispersion`]).
 
 pub mod bench;
+pub mod dispersion;
 pub use crate::batch::design;
 pub mod fit;
 pub mod maps;

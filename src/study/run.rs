@@ -118,18 +118,7 @@ pub fn run_strategy(
         opts.warm_tree_centre = Some([nom.velocity_m_s, nom.fpa_deg, nom.third]);
     }
     let opts = &opts;
-    let (batch, records) = match strategy {
-        Strategy::Rtls => {
-            let solver = StudySolver::<RtlsTag>::new(cfg)?;
-            let b = run_batch(dir, &fp, &design.samples, &solver, opts)?;
-            (b, load_records(dir, strategy)?)
-        }
-        Strategy::Drl => {
-            let solver = StudySolver::<DrlTag>::new(cfg)?;
-            let b = run_batch(dir, &fp, &design.samples, &solver, opts)?;
-            (b, load_records(dir, strategy)?)
-        }
-    };
+    let (batch, records) = solve_samples(cfg, strategy, dir, &fp, &design.samples, opts)?;
     let fit = if opts.shard.is_some() {
         Err("a shard is not fitted: merge the shards (`mecomap merge`), then `mecomap fit`".into())
     } else {
@@ -142,6 +131,23 @@ pub fn run_strategy(
         fit,
         records,
     })
+}
+
+/// Solves (or resumes) `samples` of `strategy` in the journalled batch of `dir` with the
+/// fingerprint `fp`, and returns the batch summary and the final records.
+pub fn solve_samples(
+    cfg: &Config,
+    strategy: Strategy,
+    dir: &Path,
+    fp: &str,
+    samples: &[crate::batch::Sample],
+    opts: &BatchOptions,
+) -> anyhow::Result<(crate::batch::BatchSummary, Vec<SolveRecord>)> {
+    let batch = match strategy {
+        Strategy::Rtls => run_batch(dir, fp, samples, &StudySolver::<RtlsTag>::new(cfg)?, opts)?,
+        Strategy::Drl => run_batch(dir, fp, samples, &StudySolver::<DrlTag>::new(cfg)?, opts)?,
+    };
+    Ok((batch, load_records(dir, strategy)?))
 }
 
 /// The final records of a study folder: from its journal, or from its `solutions.csv` when
