@@ -543,3 +543,85 @@ test_points = 1
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue #19 item 3: one `refine` round on the micro study. The round adds its points through
+/// a journalled batch in `refine/round_1/`, the refitted surrogate has the study's design
+/// samples plus the solved infill points, `refine.json` reports round 0 (the study) and round
+/// 1 with the test RMSE and the boundary misclassification, the refined maps are written, and
+/// a second run solves nothing again and reports the same rounds.
+#[test]
+fn refine_one_round_on_the_micro_study() {
+    let dir = tmp("refine");
+    let cfg = dir.join("micro.toml");
+    std::fs::write(&cfg, MICRO).unwrap();
+    let out = dir.join("out");
+    let (c, o, e) = mecomap(&[
+        "run",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--jobs",
+        "2",
+        "--quiet",
+    ]);
+    assert_eq!(c, 0, "{o}\n{e}");
+    let drl = out.join("drl");
+    let refine = |extra: &[&str]| {
+        let mut args = vec![
+            "refine",
+            drl.to_str().unwrap(),
+            "--rounds",
+            "1",
+            "--points",
+            "2",
+            "--candidates",
+            "200",
+            "--jobs",
+            "2",
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        let (c, o, e) = mecomap(&args);
+        assert_eq!(c, 0, "{o}\n{e}");
+        o
+    };
+    let o = refine(&[]);
+    assert!(
+        o.contains("test RMSE") && o.contains("misclassified"),
+        "{o}"
+    );
+    let rdir = drl.join("refine");
+    let report = std::fs::read_to_string(rdir.join("refine.json")).unwrap();
+    let rounds: serde_json::Value = serde_json::from_str(&report).unwrap();
+    let rounds = rounds.as_array().unwrap();
+    assert_eq!(rounds.len(), 2, "{report}");
+    assert_eq!(rounds[0]["round"], 0);
+    assert_eq!(rounds[1]["added"], 2, "{report}");
+    let solved = rounds[1]["solved"].as_u64().unwrap();
+    assert!(solved >= 1, "{report}");
+    let fitted0 = rounds[0]["fitted"].as_u64().unwrap();
+    assert_eq!(rounds[1]["fitted"].as_u64().unwrap(), fitted0 + solved);
+    assert_eq!(
+        rounds[1]["design_solves"].as_u64().unwrap(),
+        rounds[0]["design_solves"].as_u64().unwrap() + 2
+    );
+    for k in ["test_rmse_kg", "boundary_misclassified", "test_points"] {
+        assert!(rounds[1].get(k).is_some(), "{k}: {report}");
+    }
+    let sur: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(rdir.join("surrogate.json")).unwrap())
+            .unwrap();
+    let centres = sur["model"]["centres_normalised"].as_array().unwrap().len() as u64;
+    assert_eq!(centres, fitted0 + solved);
+    assert!(rdir.join("maps/drl_propellant_map.png").exists());
+    assert!(rdir.join("maps/drl_propellant_sigma_map.png").exists());
+    assert_eq!(journal_ids(&rdir.join("round_1")).len(), 2);
+    // Resumed: the same picks, nothing solved again, the same report.
+    refine(&[]);
+    assert_eq!(journal_ids(&rdir.join("round_1")).len(), 2);
+    assert_eq!(
+        std::fs::read_to_string(rdir.join("refine.json")).unwrap(),
+        report
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

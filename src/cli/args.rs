@@ -192,6 +192,27 @@ pub enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Adaptive infill of a saved study: new points where σ is largest or the feasibility
+    /// verdict is uncertain, solved, refitted, for a number of rounds (resumable).
+    Refine {
+        /// Study folder (from `mecomap run`).
+        study: PathBuf,
+        /// Infill rounds.
+        #[arg(long, default_value_t = 3)]
+        rounds: usize,
+        /// New points per round.
+        #[arg(long, default_value_t = 10)]
+        points: usize,
+        /// Candidates drawn per round.
+        #[arg(long, default_value_t = 2000)]
+        candidates: usize,
+        /// Worker threads (default: all cores).
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Merge sharded study folders.
     Merge {
         /// Shard folders.

@@ -100,6 +100,23 @@ pub fn dispatch(cmd: super::Cli) -> Result<()> {
             out,
         } => super::study_cmds::compare_cmd(&rtls_dir, &drl_dir, &out).map(|_| ()),
         Command::Merge { dirs, out } => merge_cmd(&dirs, &out),
+        Command::Refine {
+            study,
+            rounds,
+            points,
+            candidates,
+            jobs,
+            quiet,
+        } => super::study_cmds::refine_cmd(
+            &study,
+            &crate::study::refine::RefineOptions {
+                rounds,
+                points_per_round: points,
+                candidates,
+            },
+            jobs,
+            quiet,
+        ),
         Command::Dispersion {
             config,
             out,

@@ -337,3 +337,72 @@ pub fn dispersion_cmd(
     println!("wrote {} files to {}", o.files.len(), out.display());
     Ok(())
 }
+
+/// `mecomap refine STUDY [--rounds R] [--points K] [--candidates C] [--jobs N] [--quiet]`.
+pub fn refine_cmd(
+    study: &Path,
+    opts: &crate::study::refine::RefineOptions,
+    jobs: Option<usize>,
+    quiet: bool,
+) -> Result<()> {
+    if jobs == Some(0) {
+        anyhow::bail!("--jobs: expected at least 1 worker");
+    }
+    if opts.rounds == 0 || opts.points_per_round == 0 {
+        anyhow::bail!("--rounds and --points: expected at least 1");
+    }
+    if opts.candidates < opts.points_per_round {
+        anyhow::bail!(
+            "--candidates: expected at least --points ({}), got {}",
+            opts.points_per_round,
+            opts.candidates
+        );
+    }
+    let cfg = crate::study::run::study_config(study)?;
+    let batch = BatchOptions {
+        jobs: jobs.unwrap_or(0),
+        time_budget_s: cfg.solver.time_budget_s,
+        retries: cfg.solver.multistarts as usize,
+        progress: !quiet,
+        ..BatchOptions::default()
+    };
+    eprintln!(
+        "mecomap refine {}: {} round(s) of {} point(s) → {}",
+        study.display(),
+        opts.rounds,
+        opts.points_per_round,
+        study.join(crate::study::refine::REFINE_DIR).display()
+    );
+    let o = crate::study::refine::refine_study(study, opts, &batch)?;
+    println!("round  added  boundary  solved  fitted  test RMSE [kg]  max [kg]  misclassified");
+    for r in &o.rounds {
+        println!(
+            "{:>5}  {:>5}  {:>8}  {:>6}  {:>6}  {:>14.3}  {:>8.3}  {:>6} of {}",
+            r.round,
+            r.added,
+            r.boundary_picks,
+            r.solved,
+            r.fitted,
+            r.test_rmse_kg,
+            r.test_max_error_kg,
+            r.boundary_misclassified,
+            r.test_points
+        );
+    }
+    let traces = crate::study::trajectories::load_traces(study, &o.records).unwrap_or_default();
+    let m = crate::study::maps::write_study_maps(
+        &o.config,
+        o.strategy,
+        &o.dir,
+        Some(&o.surrogate),
+        &o.records,
+        &traces,
+    );
+    print_maps(&o.dir, &m);
+    println!("{}", o.fit.sigma_summary());
+    println!(
+        "wrote {}",
+        o.dir.join(crate::study::refine::REFINE_REPORT).display()
+    );
+    Ok(())
+}
