@@ -58,6 +58,7 @@ pub use domain::{split_along, vertices, Domain, MAX_VERTEX_DIM};
 pub use error::{Result, SamplingError};
 pub use lhs::{Criterion, EseParams, Lhs, LhsKind, LhsReport, MaximinParams};
 pub use metrics::{
-    centred_l2_discrepancy, centred_l2_discrepancy_squared, is_latin_hypercube, min_distance, phi_p,
+    centred_l2_discrepancy, centred_l2_discrepancy_squared, is_latin_hypercube, min_distance,
+    phi_p, rms_nearest_neighbour_distance,
 };
 pub use test_points::{random_points, TestPoints};

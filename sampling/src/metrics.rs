@@ -83,6 +83,27 @@ pub fn min_distance(points: &[Vec<f64>]) -> Result<f64> {
     Ok(best.sqrt())
 }
 
+/// Root-mean-square distance from each point to its nearest other point,
+/// `√((1/N) Σ_i min_{j≠i} ‖x_i − x_j‖²)`: the typical sample spacing of a design.
+///
+/// Errors as [`min_distance`].
+pub fn rms_nearest_neighbour_distance(points: &[Vec<f64>]) -> Result<f64> {
+    check_pairs("nearest-neighbour distance", points)?;
+    let sum: f64 = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            points
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, q)| dist2(p, q))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .sum();
+    Ok((sum / points.len() as f64).sqrt())
+}
+
 /// Morris–Mitchell criterion φ_p = (Σ_{i<j} d_ij^(−p))^(1/p) for `p` > 0.
 ///
 /// Evaluated as d_min (Σ (d_min/d_ij)^p)^(1/p) so that large p does not overflow; a pair of
@@ -155,6 +176,15 @@ fn check_pairs(what: &'static str, points: &[Vec<f64>]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rms_nearest_neighbour_by_hand() {
+        // 0, 1, 3 on a line: nearest distances 1, 1, 2 → √((1 + 1 + 4)/3) = √2.
+        let pts = vec![vec![0.0], vec![1.0], vec![3.0]];
+        let d = rms_nearest_neighbour_distance(&pts).unwrap();
+        assert!((d - 2f64.sqrt()).abs() < 1e-15);
+        assert!(rms_nearest_neighbour_distance(&pts[..1]).is_err());
+    }
 
     #[test]
     fn one_point_in_one_dimension() {

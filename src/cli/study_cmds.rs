@@ -184,12 +184,13 @@ fn strategy_line(o: &StrategyOutcome) -> String {
     let feasible = o.records.iter().filter(|r| r.feasible).count();
     let fit = match &o.fit {
         Ok((_, rep)) => format!(
-            "surrogate: ε = {:.3}, LOOCV RMSE {:.2} kg, test RMSE {:.2} kg (max {:.2} kg) → {}",
+            "surrogate: ε = {:.3}, LOOCV RMSE {:.2} kg, test RMSE {:.2} kg (max {:.2} kg) → {}\n  {}",
             rep.epsilon,
             rep.loocv_rmse_kg,
             rep.test_rmse_kg,
             rep.test_max_error_kg,
-            o.dir.join(crate::study::run::SURROGATE_FILE).display()
+            o.dir.join(crate::study::run::SURROGATE_FILE).display(),
+            rep.sigma_summary()
         ),
         Err(e) => format!("surrogate not fitted: {e}"),
     };

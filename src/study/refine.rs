@@ -433,7 +433,7 @@ fn pick_round(
         .map(|r| vec![r.velocity_m_s, r.fpa_deg, r.third])
         .collect();
     let units: Vec<Vec<f64>> = fitted.iter().map(|x| design.domain.to_unit(x)).collect();
-    let spacing = rms_nearest_neighbour(&units);
+    let spacing = mecomap_sampling::rms_nearest_neighbour_distance(&units).unwrap_or(1.0);
     let min_distance = 0.5 * spacing;
     let seed = mecomap_sampling::sub_seed(cfg.study.seed, 100 + round as u64);
     // Candidates keep clear of the samples by a quarter spacing (no near-duplicate centres);
@@ -450,25 +450,6 @@ fn pick_round(
     })
     .context("drawing the infill candidates")?;
     pick_points(s, &candidates, opts.points_per_round, min_distance)
-}
-
-/// Root-mean-square nearest-neighbour distance of the points (1 with fewer than two).
-fn rms_nearest_neighbour(u: &[Vec<f64>]) -> f64 {
-    if u.len() < 2 {
-        return 1.0;
-    }
-    let sum: f64 = u
-        .iter()
-        .enumerate()
-        .map(|(i, a)| {
-            u.iter()
-                .enumerate()
-                .filter(|(j, _)| *j != i)
-                .map(|(_, b)| a.iter().zip(b).map(|(p, q)| (p - q).powi(2)).sum::<f64>())
-                .fold(f64::INFINITY, f64::min)
-        })
-        .sum();
-    (sum / u.len() as f64).sqrt()
 }
 
 fn write_outputs(

@@ -274,26 +274,10 @@ impl Variance {
 /// `h` = 2 × the root-mean-square nearest-neighbour distance of the row-major `K × d` points
 /// (1 with fewer than two points).
 fn bandwidth(zk: &[f64], d: usize) -> f64 {
-    let pts: Vec<&[f64]> = zk.chunks_exact(d).collect();
-    if pts.len() < 2 {
-        return 1.0;
-    }
-    let nn2: f64 = pts
-        .iter()
-        .enumerate()
-        .map(|(i, a)| {
-            pts.iter()
-                .enumerate()
-                .filter(|(j, _)| *j != i)
-                .map(|(_, b)| a.iter().zip(*b).map(|(x, y)| (x - y).powi(2)).sum::<f64>())
-                .fold(f64::INFINITY, f64::min)
-        })
-        .sum();
-    let h = 2.0 * (nn2 / pts.len() as f64).sqrt();
-    if h.is_finite() && h > 0.0 {
-        h
-    } else {
-        1.0
+    let pts: Vec<Vec<f64>> = zk.chunks_exact(d).map(<[f64]>::to_vec).collect();
+    match mecomap_sampling::rms_nearest_neighbour_distance(&pts) {
+        Ok(r) if r.is_finite() && r > 0.0 => 2.0 * r,
+        _ => 1.0,
     }
 }
 
@@ -337,13 +321,7 @@ fn coverage_factor(e2: &[f64], sd: &[f64]) -> f64 {
         return 1.0;
     }
     t.sort_by(f64::total_cmp);
-    let h = (t.len() - 1) as f64 * 0.954_499_736;
-    let i = (h.floor() as usize).min(t.len().saturating_sub(2));
-    let q = if t.len() == 1 {
-        t[0]
-    } else {
-        t[i] + (h - i as f64) * (t[i + 1] - t[i])
-    };
+    let q = mecomap_sampling::normal::quantile_sorted(&t, 0.954_499_736);
     if q > 0.0 {
         q / 2.0
     } else {
