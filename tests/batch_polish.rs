@@ -353,3 +353,31 @@ fn polish_is_independent_of_jobs_and_resumable() {
         let _ = std::fs::remove_dir_all(&d);
     }
 }
+
+/// The study's outlier pass polishes only the flagged ids (`BatchOptions::polish_only`): a
+/// resumed batch with polishing restricted to two trapped samples makes K attempts for each of
+/// them and none for the others, improves exactly those two, reports them in the batch summary
+/// and leaves `polish.json` to the caller; resumed again, it solves nothing.
+#[test]
+fn polish_only_re_solves_the_listed_samples() {
+    let dir = tmp("only");
+    let list = samples(N);
+    let solver = Fake::default();
+    run_batch(&dir, "fp", &list, &solver, &opts(2, 0)).unwrap();
+    let first = solver.calls.load(Ordering::SeqCst);
+    let only: Vec<usize> = TRAPPED.iter().copied().take(2).collect();
+    let mut o = opts(2, K);
+    o.polish_only = Some(only.clone());
+    let sum = run_batch(&dir, "fp", &list, &solver, &o).unwrap();
+    assert_eq!(solver.calls.load(Ordering::SeqCst) - first, 2 * K);
+    let lines = polish_lines(&dir);
+    assert_eq!(lines.len(), 2 * K);
+    assert!(lines.iter().all(|(id, _)| only.contains(id)), "{lines:?}");
+    let p = sum.polish.expect("polish summary");
+    assert_eq!(p.improved_ids, only);
+    assert!(!dir.join("polish.json").exists());
+    let again = run_batch(&dir, "fp", &list, &solver, &o).unwrap();
+    assert_eq!(again.attempts, 0);
+    assert_eq!(solver.calls.load(Ordering::SeqCst) - first, 2 * K);
+    let _ = std::fs::remove_dir_all(&dir);
+}

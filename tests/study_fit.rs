@@ -225,3 +225,60 @@ fn fit_reports_isotropic_and_anisotropic_shapes_and_keeps_the_better_loocv() {
     assert!(s.model().is_isotropic());
     assert_eq!(rep.loocv_rmse_kg, rep.isotropic_loocv_rmse_kg);
 }
+
+/// The outlier pass's detection (#18): on a smooth field with a little solver-like noise, one
+/// interior design sample moved 40 kg below its neighbours' optimum (a worse local optimum) is
+/// flagged, first; the unperturbed field flags at most 2 of its 64 samples (a false flag costs
+/// a few warm re-solves and keeps the better optimum, it changes no result). The surrogate's
+/// own leave-one-out errors would mask it: its nearest neighbour's is as large.
+#[test]
+fn loo_outliers_flag_a_sample_off_its_neighbours_optimum() {
+    let mut cfg = quick_cfg();
+    cfg.sampling.rtls.lhs_samples = 60;
+    cfg.sampling.rtls.test_points = 6;
+    let d = StudyDesign::from_config(&cfg, Strategy::Rtls).unwrap();
+    let mut recs = records(&d, &[]);
+    for r in &mut recs {
+        // deterministic 0.2 kg "solver noise"
+        r.margin_kg += 0.2 * ((r.id as f64) * 2.399).sin();
+    }
+    let clean = mecomap::study::fit::loo_outliers(&d, &recs, 3.0);
+    assert!(clean.len() <= 2, "{clean:?}");
+    // the LHS sample nearest the centre of the domain
+    let centre = |x: f64, lo: f64, hi: f64| ((x - lo) / (hi - lo) - 0.5).powi(2);
+    let bounds = d.domain.bounds().to_vec();
+    let victim = d
+        .samples
+        .iter()
+        .filter(|s| s.kind.is_design() && s.kind.as_str() == "lhs")
+        .min_by(|a, b| {
+            let da = centre(a.velocity_m_s, bounds[0].0, bounds[0].1)
+                + centre(a.fpa_deg, bounds[1].0, bounds[1].1)
+                + centre(a.third, bounds[2].0, bounds[2].1);
+            let db = centre(b.velocity_m_s, bounds[0].0, bounds[0].1)
+                + centre(b.fpa_deg, bounds[1].0, bounds[1].1)
+                + centre(b.third, bounds[2].0, bounds[2].1);
+            da.total_cmp(&db)
+        })
+        .unwrap()
+        .id;
+    recs[victim].margin_kg -= 40.0;
+    let flagged = mecomap::study::fit::loo_outliers(&d, &recs, 3.0);
+    // the surrogate's leave-one-out errors: a neighbour's is as large as the victim's
+    let (s, _) = fit_study(&cfg, &d, &recs, &RbfParams::default()).unwrap();
+    let loo = s.model().loo_errors_with_sigma().unwrap();
+    let worst = loo.iter().map(|l| l.1.abs()).fold(0.0, f64::max);
+    let fitted = mecomap::study::fit::fitted_records(&d, &recs);
+    let at_victim = loo
+        .iter()
+        .find(|l| fitted[l.0].id == victim)
+        .map(|l| l.1.abs())
+        .unwrap();
+    assert!(worst > 0.9 * at_victim, "{worst} vs {at_victim}");
+    assert_eq!(flagged.first().map(|f| f.0), Some(victim), "{flagged:?}");
+    assert!(flagged[0].1 < -20.0, "{flagged:?}");
+    assert!(
+        flagged.len() <= clean.len() + 1,
+        "{flagged:?} against {clean:?}"
+    );
+}

@@ -123,9 +123,16 @@ fn micro_study_runs_resumes_and_maps() {
         "journal.jsonl",
         "solutions.csv",
         "solutions.parquet",
+        "outliers.json",
     ] {
         assert!(drl.join(f).exists(), "{f} missing: {o}\n{e}");
     }
+    // the outlier pass ran: too few samples for a local plane, nothing flagged
+    let outliers: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(drl.join("outliers.json")).unwrap())
+            .unwrap();
+    assert_eq!(outliers["flagged"], serde_json::json!([]), "{outliers}");
+    assert!(o.contains("outlier pass"), "{o}");
     // every sample recorded exactly once, solved or with a status
     let mut ids = journal_ids(&drl);
     ids.sort();

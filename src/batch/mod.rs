@@ -103,6 +103,13 @@ pub fn final_records<R: BatchRecord>(dir: &std::path::Path) -> Result<Vec<R>> {
     let (best, _) = journal::best_entries(&loaded.entries);
     Ok(best.into_values().map(|e| e.record.clone()).collect())
 }
+/// The record of every id before any polishing (the first success of the rounds, else the
+/// latest failure), sorted by id; an empty list when the folder has no journal.
+pub fn pre_polish_records<R: BatchRecord>(dir: &std::path::Path) -> Result<Vec<R>> {
+    let loaded = journal::read_journal::<R>(dir)?;
+    let (pre, _) = journal::pre_polish_entries(&loaded.entries);
+    Ok(pre.into_values().map(|e| e.record.clone()).collect())
+}
 pub use pool::{run_batch, BatchSummary, PolishImprovement, PolishSummary};
 pub use shard::{merge, MergeSummary, Shard};
 pub use tree::WarmTree;
@@ -254,6 +261,13 @@ pub struct BatchOptions {
     /// each sample from its parent's solution ([`SampleSolver::solve_from_parent`]). `None`:
     /// every first solve cold, all at once.
     pub warm_tree_centre: Option<[f64; 3]>,
+    /// Polish only these ids (sorted; `None`: every sample of the share). The polishing report
+    /// is then left to the caller (no `polish.json`): the study's outlier pass.
+    pub polish_only: Option<Vec<usize>>,
+    /// Used by the study (`study::run`): after the fit, re-solve the samples whose
+    /// leave-one-out error exceeds 3σ from this many nearest neighbours (0: no outlier pass;
+    /// skipped when every sample is polished anyway).
+    pub outlier_neighbours: usize,
     /// Resume a folder made by another version of the program (`run --resume-anyway`): its
     /// journal is set aside ([`StudyMeta::set_aside_name`]) and every sample is solved again
     /// with this version, so the results of two versions never mix. `false`: such a folder is
@@ -273,6 +287,8 @@ impl Default for BatchOptions {
             progress: true,
             stop: None,
             warm_tree_centre: None,
+            polish_only: None,
+            outlier_neighbours: 0,
             resume_other_version: false,
         }
     }

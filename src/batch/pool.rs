@@ -405,7 +405,7 @@ struct Run<'a, S: SampleSolver> {
     journal_error: Mutex<Option<BatchError>>,
 }
 
-impl<S: SampleSolver> Run<'_, S> {
+impl<'a, S: SampleSolver> Run<'a, S> {
     /// The state of every sample of the share from its journal entries (polishing aside).
     fn states(&self, entries: &[JournalEntry<S::Record>]) -> BTreeMap<usize, State> {
         let mut by_id: BTreeMap<usize, Vec<&JournalEntry<S::Record>>> =
@@ -532,6 +532,20 @@ impl<S: SampleSolver> Run<'_, S> {
         fresh
     }
 
+    /// The samples of the share the polishing pass covers ([`BatchOptions::polish_only`]).
+    fn polish_share(&self) -> Vec<&'a Sample> {
+        self.share
+            .iter()
+            .filter(|s| {
+                self.opts
+                    .polish_only
+                    .as_ref()
+                    .is_none_or(|ids| ids.binary_search(&s.id).is_ok())
+            })
+            .copied()
+            .collect()
+    }
+
     /// The polishing pass: every sample re-solved from each of its `polish_neighbours` nearest
     /// pre-polish neighbours still to try. Returns the number of attempts and the pass's wall
     /// time, s; new entries are appended to `entries`.
@@ -542,12 +556,8 @@ impl<S: SampleSolver> Run<'_, S> {
     ) -> (usize, f64) {
         let t_polish = Instant::now();
         let polish_round = self.opts.retries + 1;
-        let (tasks, neigh) = polish_plan(
-            entries,
-            &self.share,
-            &self.units,
-            self.opts.polish_neighbours,
-        );
+        let share = self.polish_share();
+        let (tasks, neigh) = polish_plan(entries, &share, &self.units, self.opts.polish_neighbours);
         let bar = progress_bar(self.show, tasks.len(), "polish".to_string());
         let kept = AtomicUsize::new(0);
         let fresh: Mutex<Vec<JournalEntry<S::Record>>> = Mutex::new(Vec::new());
@@ -708,6 +718,7 @@ pub fn run_batch<S: SampleSolver>(
     if opts.polish_neighbours > 0 && !run.stopped() {
         polish_run = run.polish(&mut entries, &mut summary);
     }
+    let polish_share = run.polish_share();
     drop(hook);
     summary.interrupted = run.stopped();
     if let Some(e) = run
@@ -725,16 +736,18 @@ pub fn run_batch<S: SampleSolver>(
         best.iter().map(|(id, e)| (*id, &e.record)).collect();
     write_outputs(dir, &records)?;
     if opts.polish_neighbours > 0 {
-        let mut p = polish_summary(&entries, &run.share, &run.units, opts.polish_neighbours);
+        let mut p = polish_summary(&entries, &polish_share, &run.units, opts.polish_neighbours);
         p.attempts = polish_run.0;
         p.elapsed_s = polish_run.1;
+        summary.polish = Some(p.clone());
+    }
+    if let (Some(p), None) = (&summary.polish, &opts.polish_only) {
         let path = dir.join(POLISH_FILE);
         let json = serde_json::to_string_pretty(&p).map_err(|source| BatchError::Serialize {
             id: usize::MAX,
             source,
         })?;
         write_atomic(&path, format!("{json}\n").as_bytes()).map_err(io_err(&path))?;
-        summary.polish = Some(p);
     }
     summary.elapsed_s = t0.elapsed().as_secs_f64();
     Ok(summary)

@@ -75,6 +75,10 @@ pub enum Command {
         /// aside (journal.<version>.jsonl) and every sample is solved again with this version.
         #[arg(long)]
         resume_anyway: bool,
+        /// No outlier pass: do not re-solve the samples whose leave-one-out error exceeds 3σ
+        /// from their nearest neighbours' solutions.
+        #[arg(long)]
+        no_outlier_pass: bool,
     },
     /// Solve one recovery problem from a MECO condition.
     Solve {

@@ -34,12 +34,13 @@ pub fn dispatch(cmd: super::Cli) -> Result<()> {
             shard,
             quiet,
             resume_anyway,
+            no_outlier_pass,
         } => super::study_cmds::run_cmd(
             config.as_deref(),
             out.as_deref(),
             jobs,
             shard,
-            (quiet, resume_anyway),
+            (quiet, resume_anyway, no_outlier_pass),
         ),
         Command::Solve {
             meco,

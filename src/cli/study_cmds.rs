@@ -12,14 +12,17 @@ use crate::study::run::{refit_study, run_strategy, StrategyOutcome};
 /// The configuration `mecomap run` uses without an argument.
 pub const DEFAULT_RUN_CONFIG: &str = "configs/paper.toml";
 
-/// `mecomap run [CONFIG] [--out DIR] [--jobs N] [--shard K/N] [--quiet] [--resume-anyway]`;
-/// `flags` = (`--quiet`, `--resume-anyway`).
+/// Neighbours each outlier is re-solved from by `run` (unless `--no-outlier-pass`).
+pub const OUTLIER_NEIGHBOURS: usize = 4;
+
+/// `mecomap run [CONFIG] [--out DIR] [--jobs N] [--shard K/N] [--quiet] [--resume-anyway]
+/// [--no-outlier-pass]`; `flags` = (`--quiet`, `--resume-anyway`, `--no-outlier-pass`).
 pub fn run_cmd(
     config: Option<&Path>,
     out: Option<&Path>,
     jobs: Option<usize>,
     shard: Option<crate::batch::Shard>,
-    (quiet, resume_anyway): (bool, bool),
+    (quiet, resume_anyway, no_outlier_pass): (bool, bool, bool),
 ) -> Result<()> {
     let cpath = config
         .map(Path::to_path_buf)
@@ -57,6 +60,11 @@ pub fn run_cmd(
         progress: !quiet,
         shard,
         resume_other_version: resume_anyway,
+        outlier_neighbours: if no_outlier_pass {
+            0
+        } else {
+            OUTLIER_NEIGHBOURS
+        },
         ..BatchOptions::default()
     };
     let t0 = std::time::Instant::now();
@@ -194,8 +202,12 @@ fn strategy_line(o: &StrategyOutcome) -> String {
         ),
         Err(e) => format!("surrogate not fitted: {e}"),
     };
+    let outliers = o
+        .outliers
+        .as_ref()
+        .map_or(String::new(), |r| format!("\n  {}", r.summary()));
     format!(
-        "{}: {} — {feasible} feasible of {} samples; {fit}",
+        "{}: {} — {feasible} feasible of {} samples; {fit}{outliers}",
         o.strategy,
         o.batch,
         o.records.len()

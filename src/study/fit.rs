@@ -207,6 +207,179 @@ fn x_of(r: &SolveRecord) -> Vec<f64> {
     vec![r.velocity_m_s, r.fpa_deg, r.third]
 }
 
+/// The records the study surrogate is fitted to, in the order of its centres: design samples
+/// (LHS, vertex, infill) with a computed margin.
+pub fn fitted_records<'r>(
+    design: &StudyDesign,
+    records: &'r [SolveRecord],
+) -> Vec<&'r SolveRecord> {
+    records
+        .iter()
+        .filter(|r| is_design_record(design, r) && r.has_margin())
+        .collect()
+}
+
+fn is_design_record(design: &StudyDesign, r: &SolveRecord) -> bool {
+    design
+        .samples
+        .get(r.id)
+        .map(|s| s.kind)
+        .unwrap_or(PointKind::Test)
+        .is_design()
+}
+
+/// Neighbours of the local linear fit of [`loo_outliers`]: twice the `1 + d` coefficients of a
+/// linear model in `d = 3` inputs, plus two.
+pub const OUTLIER_NEIGHBOURS_FIT: usize = 10;
+
+/// The fitted samples that sit off their neighbours' trend: for each, the leave-one-out residual
+/// of a local linear fit, `r_k = y_k − ℓ₋ₖ(x_k)` with `ℓ₋ₖ` the least-squares plane through its
+/// [`OUTLIER_NEIGHBOURS_FIT`] nearest fitted neighbours (normalised inputs), against the local
+/// error scale `σ_k = 1.4826 · median_j |r_j|` over those neighbours (a robust standard
+/// deviation; floored at a quarter of the same over all samples). The sample with the largest
+/// `|r_k| / σ_k` above `k` is flagged and left out of every neighbourhood, and the search
+/// repeats (at most n/10 flags). Returns `(id, r_k, σ_k)` of the flagged samples in the order
+/// found.
+///
+/// Why not the surrogate's own leave-one-out errors: the interpolant through a sample 40 kg off
+/// its neighbours' optimum swings, so the neighbours' leave-one-out errors grow as large as the
+/// sample's own (measured in `tests/study_fit.rs`: −36 kg at the sample, +41 kg at its nearest
+/// neighbour) and the sample is masked. A local plane fitted without the sample takes one
+/// tenth of the offset into each neighbour's residual.
+pub fn loo_outliers(
+    design: &StudyDesign,
+    records: &[SolveRecord],
+    k: f64,
+) -> Vec<(usize, f64, f64)> {
+    let fitted = fitted_records(design, records);
+    let n = fitted.len();
+    let m = OUTLIER_NEIGHBOURS_FIT.min(n.saturating_sub(1));
+    if m < 5 {
+        return Vec::new();
+    }
+    let x: Vec<Vec<f64>> = fitted
+        .iter()
+        .map(|r| design.domain.to_unit(&[r.velocity_m_s, r.fpa_deg, r.third]))
+        .collect();
+    let y: Vec<f64> = fitted.iter().map(|r| r.margin_kg).collect();
+    // Backward stepping: the worst sample above the threshold is flagged and taken out of
+    // every neighbourhood, then the residuals are recomputed, so that one outlier does not
+    // drag its neighbours' planes (and flags) with it.
+    let mut out: Vec<(usize, f64, f64)> = Vec::new();
+    let mut excluded = vec![false; n];
+    for _ in 0..n.div_ceil(10) {
+        let worst = local_residuals(&x, &y, &excluded, m)
+            .into_iter()
+            .filter(|(i, r, sigma)| !excluded[*i] && r.abs() > k * sigma)
+            .max_by(|a, b| (a.1.abs() / a.2).total_cmp(&(b.1.abs() / b.2)));
+        let Some((i, r, sigma)) = worst else { break };
+        excluded[i] = true;
+        out.push((fitted[i].id, r, sigma));
+    }
+    out
+}
+
+/// Per sample `(index, r_i, σ_i)` of [`loo_outliers`], with the `excluded` samples left out of
+/// every neighbourhood; `σ_i` from the neighbours' residuals computed without sample `i`, so
+/// that an outlier does not inflate its own scale.
+fn local_residuals(
+    x: &[Vec<f64>],
+    y: &[f64],
+    excluded: &[bool],
+    m: usize,
+) -> Vec<(usize, f64, f64)> {
+    let n = x.len();
+    // m + 1 nearest, so that one can be dropped
+    let neighbours: Vec<Vec<usize>> = (0..n)
+        .map(|i| {
+            let mut d: Vec<(f64, usize)> = (0..n)
+                .filter(|j| *j != i && !excluded[*j])
+                .map(|j| {
+                    (
+                        x[i].iter().zip(&x[j]).map(|(a, b)| (a - b).powi(2)).sum(),
+                        j,
+                    )
+                })
+                .collect();
+            d.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            d.into_iter().take(m + 1).map(|(_, j)| j).collect()
+        })
+        .collect();
+    let residual = |j: usize, without: Option<usize>| {
+        let nb: Vec<usize> = neighbours[j]
+            .iter()
+            .copied()
+            .filter(|v| Some(*v) != without)
+            .take(m)
+            .collect();
+        y[j] - local_plane(x, y, &nb, &x[j])
+    };
+    let r: Vec<f64> = (0..n).map(|i| residual(i, None)).collect();
+    let robust = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        1.4826 * mecomap_sampling::normal::quantile_sorted(&v, 0.5)
+    };
+    let kept = (0..n)
+        .filter(|i| !excluded[*i])
+        .map(|i| r[i].abs())
+        .collect();
+    let floor = 0.25 * robust(kept) + 1e-9;
+    (0..n)
+        .map(|i| {
+            let around = neighbours[i]
+                .iter()
+                .take(m)
+                .map(|&j| residual(j, Some(i)).abs())
+                .collect();
+            (i, r[i], robust(around).max(floor))
+        })
+        .collect()
+}
+
+/// The least-squares plane `c₀ + Σ c_a x_a` through the points `idx`, evaluated at `at`
+/// (normal equations with a 1e-12 ridge, Gaussian elimination with partial pivoting).
+fn local_plane(x: &[Vec<f64>], y: &[f64], idx: &[usize], at: &[f64]) -> f64 {
+    let d = at.len();
+    let p = d + 1;
+    let row = |j: usize| {
+        std::iter::once(1.0)
+            .chain(x[j].iter().copied())
+            .collect::<Vec<f64>>()
+    };
+    let mut a = vec![vec![0.0; p + 1]; p];
+    for &j in idx {
+        let rj = row(j);
+        for u in 0..p {
+            for v in 0..p {
+                a[u][v] += rj[u] * rj[v];
+            }
+            a[u][p] += rj[u] * y[j];
+        }
+    }
+    for (u, r) in a.iter_mut().enumerate() {
+        r[u] += 1e-12;
+    }
+    for c in 0..p {
+        let piv = (c..p)
+            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+            .unwrap_or(c);
+        a.swap(c, piv);
+        let pivot = a[c].clone();
+        for row in a.iter_mut().skip(c + 1) {
+            let f = row[c] / pivot[c];
+            for (v, pv) in row.iter_mut().zip(&pivot).skip(c) {
+                *v -= f * pv;
+            }
+        }
+    }
+    let mut coef = vec![0.0; p];
+    for c in (0..p).rev() {
+        let s: f64 = (c + 1..p).map(|v| a[c][v] * coef[v]).sum();
+        coef[c] = (a[c][p] - s) / a[c][c];
+    }
+    coef[0] + coef[1..].iter().zip(at).map(|(c, v)| c * v).sum::<f64>()
+}
+
 /// Fit the study surrogate from the design and one record per sample.
 pub fn fit_study(
     cfg: &Config,
@@ -217,20 +390,13 @@ pub fn fit_study(
     let strategy = design.strategy;
     let err = |source| FitError::Surrogate { strategy, source };
     let dry = cfg.vehicle.dry_mass_kg;
-    let kind_of = |r: &SolveRecord| {
-        design
-            .samples
-            .get(r.id)
-            .map(|s| s.kind)
-            .unwrap_or(PointKind::Test)
-    };
     let mut pts = Vec::new();
     let mut vals = Vec::new();
     let mut failed = Vec::new();
     let mut test_pts = Vec::new();
     let mut test_vals = Vec::new();
     for r in records {
-        let design_point = kind_of(r).is_design();
+        let design_point = is_design_record(design, r);
         match (design_point, r.has_margin()) {
             (true, true) => {
                 pts.push(x_of(r));

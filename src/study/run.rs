@@ -7,9 +7,20 @@
 //! DIR/study.json, journal.jsonl   the batch's fingerprint and journal (resumable)
 //! DIR/solutions.csv|.parquet      one row per sample (SPEC §5)
 //! DIR/polish.json        the polishing report (`solver.polish_neighbours` > 0)
+//! DIR/outliers.json      the outlier pass (see below)
 //! DIR/surrogate.json     the RBF model of the landing mass with its validation
 //! DIR/fit.json           the fit report (ε, LOOCV and test errors, conditioning)
 //! ```
+//!
+//! **Outlier pass** (with [`BatchOptions::outlier_neighbours`] = n > 0 and no polishing of
+//! every sample): the design samples whose margin is off the local plane through their
+//! neighbours by more than [`OUTLIER_SIGMAS`] local robust standard deviations
+//! ([`super::fit::loo_outliers`]) — a worse local optimum than their neighbours', typically —
+//! are re-solved warm from each of their n nearest solved neighbours (the batch's polishing
+//! restricted to them), the better optimum is kept, and the surrogate is fitted to the result.
+//! The flags come from the records before any polishing, so a resumed run flags the same
+//! samples and solves nothing again. `outliers.json` lists the
+//! flagged samples with their errors and the polishing summary (improved, by how much).
 //!
 //! The fingerprint that guards a resumed run covers the configuration without its `[maps]`
 //! section and study name (which change figures, not solves) and the sample list.
@@ -33,6 +44,74 @@ pub const SURROGATE_FILE: &str = "surrogate.json";
 /// File name of the fit report in a study folder.
 pub const FIT_REPORT_FILE: &str = "fit.json";
 
+/// File name of the outlier-pass report in a study folder.
+pub const OUTLIERS_FILE: &str = "outliers.json";
+/// The offset from the neighbours' local plane, in local robust standard deviations, above
+/// which a sample is re-solved by the outlier pass.
+pub const OUTLIER_SIGMAS: f64 = 3.0;
+
+/// One sample flagged by the outlier pass.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FlaggedSample {
+    /// Sample id.
+    pub id: usize,
+    /// Its offset from the local plane through its neighbours, before the pass, kg.
+    pub residual_kg: f64,
+    /// The local error scale it is measured against, kg.
+    pub local_sigma_kg: f64,
+}
+
+/// `outliers.json`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct OutlierReport {
+    /// The threshold, in σ.
+    pub threshold_sigmas: f64,
+    /// Neighbours each flagged sample is re-solved from.
+    pub neighbours: usize,
+    /// The flagged samples, largest ratio first.
+    pub flagged: Vec<FlaggedSample>,
+    /// The re-solves (`None` when nothing was flagged).
+    pub resolves: Option<Resolves>,
+}
+
+/// What the outlier pass's re-solves changed (the polishing summary without this run's
+/// attempt count and wall time, so that the report is the same on a resumed run).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Resolves {
+    /// Re-solves in the journal.
+    pub attempts: usize,
+    /// Flagged ids whose final record is a re-solve (a better optimum).
+    pub improved_ids: Vec<usize>,
+    /// Sum of the landing-mass improvements, kg.
+    pub total_improvement_kg: f64,
+    /// The largest improvement, kg (0 when none).
+    pub largest_improvement_kg: f64,
+    /// Per improved id: the neighbour, the margin before and after.
+    pub improvements: Vec<crate::batch::PolishImprovement>,
+}
+
+impl OutlierReport {
+    /// One line for the console.
+    pub fn summary(&self) -> String {
+        match &self.resolves {
+            None => format!(
+                "outlier pass: no sample off its neighbours' trend by more than {}σ",
+                self.threshold_sigmas
+            ),
+            Some(r) => format!(
+                "outlier pass: {} sample(s) off their neighbours' trend by more than {}σ re-solved \
+                 from {} neighbours: {} improved (total {:.2} kg, largest {:.2} kg)",
+                self.flagged.len(),
+                self.threshold_sigmas,
+                self.neighbours,
+                r.improved_ids.len(),
+                r.total_improvement_kg,
+                r.largest_improvement_kg
+            ),
+        }
+    }
+}
+
 /// What [`run_strategy`] did.
 #[derive(Debug)]
 pub struct StrategyOutcome {
@@ -46,6 +125,8 @@ pub struct StrategyOutcome {
     pub fit: std::result::Result<(Surrogate, FitReport), String>,
     /// The final records.
     pub records: Vec<SolveRecord>,
+    /// The outlier pass, when it ran.
+    pub outliers: Option<OutlierReport>,
 }
 
 /// The text the study fingerprint is computed from: the configuration of one strategy with
@@ -118,19 +199,108 @@ pub fn run_strategy(
         opts.warm_tree_centre = Some([nom.velocity_m_s, nom.fpa_deg, nom.third]);
     }
     let opts = &opts;
-    let (batch, records) = solve_samples(cfg, strategy, dir, &fp, &design.samples, opts)?;
-    let fit = if opts.shard.is_some() {
-        Err("a shard is not fitted: merge the shards (`mecomap merge`), then `mecomap fit`".into())
+    let (mut batch, mut records) = solve_samples(cfg, strategy, dir, &fp, &design.samples, opts)?;
+    if opts.shard.is_some() {
+        return Ok(StrategyOutcome {
+            strategy,
+            dir: dir.to_path_buf(),
+            batch,
+            fit: Err(
+                "a shard is not fitted: merge the shards (`mecomap merge`), then `mecomap fit`"
+                    .into(),
+            ),
+            records,
+            outliers: None,
+        });
+    }
+    let outliers = if opts.outlier_neighbours > 0 && opts.polish_neighbours == 0 {
+        let (report, polished) = outlier_pass(cfg, strategy, (dir, &fp), &design, opts)?;
+        if let Some((mut b, r)) = polished {
+            // the pass's batch knows the final records; the rounds' figures are the first run's
+            b.attempts += batch.attempts;
+            b.over_budget += batch.over_budget;
+            b.elapsed_s += batch.elapsed_s;
+            b.already_done = batch.already_done;
+            b.recovered_by_retry = batch.recovered_by_retry;
+            (batch, records) = (b, r);
+        }
+        Some(report)
     } else {
-        fit_and_save(cfg, &design, &records, dir)
+        None
     };
+    let fit = fit_and_save(cfg, &design, &records, dir);
     Ok(StrategyOutcome {
         strategy,
         dir: dir.to_path_buf(),
         batch,
         fit,
         records,
+        outliers,
     })
+}
+
+/// The batch summary and the final records after the outlier pass's re-solves.
+type Polished = (BatchSummary, Vec<SolveRecord>);
+
+/// The outlier pass of the module docs: flags from the fit of the pre-polish records,
+/// re-solves of the flagged samples, `outliers.json`. Returns the report and, when samples were
+/// re-solved, the batch summary and the final records after the pass.
+fn outlier_pass(
+    cfg: &Config,
+    strategy: Strategy,
+    (dir, fp): (&Path, &str),
+    design: &StudyDesign,
+    opts: &BatchOptions,
+) -> anyhow::Result<(OutlierReport, Option<Polished>)> {
+    use anyhow::Context;
+    let pre = match strategy {
+        Strategy::Rtls => crate::batch::pre_polish_records::<Tagged<RtlsTag>>(dir)?
+            .into_iter()
+            .map(|t| t.record)
+            .collect::<Vec<_>>(),
+        Strategy::Drl => crate::batch::pre_polish_records::<Tagged<DrlTag>>(dir)?
+            .into_iter()
+            .map(|t| t.record)
+            .collect(),
+    };
+    let flagged = super::fit::loo_outliers(design, &pre, OUTLIER_SIGMAS);
+    let mut report = OutlierReport {
+        threshold_sigmas: OUTLIER_SIGMAS,
+        neighbours: opts.outlier_neighbours,
+        flagged: flagged
+            .iter()
+            .map(|&(id, e, sigma)| FlaggedSample {
+                id,
+                residual_kg: e,
+                local_sigma_kg: sigma,
+            })
+            .collect(),
+        resolves: None,
+    };
+    let polished = if flagged.is_empty() {
+        None
+    } else {
+        let mut ids: Vec<usize> = flagged.iter().map(|f| f.0).collect();
+        ids.sort_unstable();
+        let mut o = opts.clone();
+        o.polish_neighbours = opts.outlier_neighbours;
+        o.polish_only = Some(ids);
+        let (b, r) = solve_samples(cfg, strategy, dir, fp, &design.samples, &o)
+            .context("the outlier pass")?;
+        report.resolves = b.polish.as_ref().map(|p| Resolves {
+            attempts: p.attempts_total,
+            improved_ids: p.improved_ids.clone(),
+            total_improvement_kg: p.total_improvement,
+            largest_improvement_kg: p.largest_improvement,
+            improvements: p.improvements.clone(),
+        });
+        Some((b, r))
+    };
+    let path = dir.join(OUTLIERS_FILE);
+    let json = serde_json::to_string_pretty(&report).context("serialising the outlier report")?;
+    write_atomic(&path, json.as_bytes())
+        .with_context(|| format!("cannot write `{}`", path.display()))?;
+    Ok((report, polished))
 }
 
 /// Solves (or resumes) `samples` of `strategy` in the journalled batch of `dir` with the

@@ -529,6 +529,13 @@ impl RbfModel {
         Ok(self.variance()?.coverage())
     }
 
+    /// The leave-one-out errors `e_k = y_k − f₋ₖ(x_k)` of the samples scored by the LOOCV with
+    /// the σ of that leave-one-out prediction (output units): `(centre index, e_k, σ_k)`, the
+    /// evidence an outlier search weighs ([`super::variance`]).
+    pub fn loo_errors_with_sigma(&self) -> Result<Vec<(usize, f64, f64)>> {
+        Ok(self.variance()?.loo().to_vec())
+    }
+
     /// The bandwidth `h` of σ's local error level, in normalised kernel coordinates.
     pub fn sigma_bandwidth(&self) -> Result<f64> {
         Ok(self.variance()?.bandwidth())

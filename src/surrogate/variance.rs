@@ -81,6 +81,9 @@ pub(crate) struct Variance {
     scale: f64,
     /// Coverage factor `c`.
     coverage: f64,
+    /// Per scored sample: its centre index, leave-one-out error `e_k` and σ of the
+    /// leave-one-out prediction `c σ̃_k` (output units).
+    loo: Vec<(usize, f64, f64)>,
 }
 
 /// What [`Variance::new`] needs from a fitted model.
@@ -161,6 +164,7 @@ impl Variance {
         let mut loo_zk = Vec::new();
         let mut loo_e2 = Vec::new();
         let mut loo_v = Vec::new();
+        let mut loo_e = Vec::new();
         for k in (0..n).filter(|k| inp.scored[*k]) {
             let h: Vec<f64> = (0..m)
                 .map(|t| (0..n).map(|j| a_inv[(k, j)] * p[j * m + t]).sum())
@@ -175,6 +179,7 @@ impl Variance {
             loo_zk.extend_from_slice(&inp.zk[k * d..(k + 1) * d]);
             loo_e2.push(e * e);
             loo_v.push(1.0 / g);
+            loo_e.push((k, e));
         }
         let mut var = Self {
             n,
@@ -188,6 +193,7 @@ impl Variance {
             loo_e2,
             scale: 0.0,
             coverage: 1.0,
+            loo: Vec::new(),
         };
         let tau2: Vec<f64> = (0..loo_v.len())
             .map(|k| var.local_error2(&var.loo_zk[k * d..(k + 1) * d], Some(k)))
@@ -199,6 +205,11 @@ impl Variance {
             .map(|(t, v)| (t + var.scale * var.scale * v).sqrt())
             .collect();
         var.coverage = coverage_factor(&var.loo_e2, &sd);
+        var.loo = loo_e
+            .iter()
+            .zip(&sd)
+            .map(|(&(k, e), s)| (k, e, var.coverage * s))
+            .collect();
         if !(var.scale.is_finite() && var.coverage.is_finite() && var.coverage > 0.0) {
             return Err("the σ calibration is not finite".to_string());
         }
@@ -209,6 +220,11 @@ impl Variance {
     /// samples, beyond the local error level.
     pub fn scale(&self) -> f64 {
         self.coverage * self.scale
+    }
+
+    /// Per scored sample: (centre index, leave-one-out error, its σ), output units.
+    pub fn loo(&self) -> &[(usize, f64, f64)] {
+        &self.loo
     }
 
     /// The coverage factor `c`.
