@@ -129,8 +129,7 @@ fn micro_study_runs_resumes_and_maps() {
     }
     // the outlier pass ran: too few samples for a local plane, nothing flagged
     let outliers: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(drl.join("outliers.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(drl.join("outliers.json")).unwrap()).unwrap();
     assert_eq!(outliers["flagged"], serde_json::json!([]), "{outliers}");
     assert!(o.contains("outlier pass"), "{o}");
     // every sample recorded exactly once, solved or with a status

@@ -13,11 +13,14 @@
 //!    ([`crate::surrogate::RbfModel::predict_with_sigma`]):
 //!    - boundary points: the candidates with `|m| ≤ 2σ` (the verdict feasible / infeasible is
 //!      uncertain), ranked by `U = |m| / σ`, smallest first (Echard, Gayton & Lemaire,
-//!      *Structural Safety* 33, 145–154, 2011, the AK-MCS learning function);
-//!    - uncertain points: the others, ranked by σ, largest first.
+//!      *Structural Safety* 33, 145–154, 2011, the AK-MCS learning function); half of the `K`
+//!      new points (rounded up) when there are any;
+//!    - the rest, one at a time, where a new sample most reduces the kriging variance summed
+//!      over the domain (the integrated-MSE criterion of Sacks et al. 1989, with the rank-one
+//!      update after each pick). The largest σ alone would put every point on the faces of the
+//!      box, where σ peaks but a point informs little of the domain.
 //!
-//!    Half of the `K` new points (rounded up) come from the boundary points when there are
-//!    any, the rest by σ; a candidate closer than `r_min` to one already picked is skipped.
+//!    A candidate closer than `r_min` to one already picked is skipped.
 //! 4. The `K` points are solved through the journalled batch in `STUDY/refine/round_<r>/`
 //!    (resumable like `run`: a round already solved is read back; the picks are a function of
 //!    the records, so they are the same on a resume), each warm-started from the solution of
@@ -104,6 +107,9 @@ pub struct Pick {
     pub boundary: bool,
 }
 
+/// Reference points of the integrated-variance criterion (the first candidates).
+const IMSE_REFERENCE_POINTS: usize = 500;
+
 /// Picks `k` infill points among `candidates` (physical units) with the acquisition of the
 /// module docs; `min_distance` in normalised coordinates of the surrogate's inputs.
 pub fn pick_points(
@@ -115,51 +121,124 @@ pub fn pick_points(
     let dry = dry_mass_of(s);
     let mut ev = s.model().sigma_evaluator()?;
     let mut boundary = Vec::new();
-    let mut others = Vec::new();
-    for c in candidates {
-        let (y, sigma) = ev.predict(c)?;
+    let mut sigma = Vec::with_capacity(candidates.len());
+    for (i, c) in candidates.iter().enumerate() {
+        let (y, sd) = ev.predict(c)?;
         let m = y - dry;
-        let x = [c[0], c[1], c[2]];
-        if sigma > 0.0 && m.abs() <= 2.0 * sigma {
-            boundary.push((m.abs() / sigma, x, sigma));
-        } else {
-            others.push((-sigma, x, sigma));
+        if sd > 0.0 && m.abs() <= 2.0 * sd {
+            boundary.push((m.abs() / sd, i));
         }
+        sigma.push(sd);
     }
     boundary.sort_by(|a, b| a.0.total_cmp(&b.0));
-    others.sort_by(|a, b| a.0.total_cmp(&b.0));
     let inputs = s.model().inputs();
     let unit =
-        |x: &[f64; 3]| -> Vec<f64> { x.iter().zip(inputs).map(|(v, a)| a.normalise(*v)).collect() };
-    let mut picks: Vec<Pick> = Vec::new();
+        |x: &[f64]| -> Vec<f64> { x.iter().zip(inputs).map(|(v, a)| a.normalise(*v)).collect() };
+    let units: Vec<Vec<f64>> = candidates.iter().map(|c| unit(c)).collect();
+    let clear = |i: usize, picks: &[usize]| {
+        picks.iter().all(|&j| {
+            units[i]
+                .iter()
+                .zip(&units[j])
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                >= min_distance * min_distance
+        })
+    };
+    let mut chosen: Vec<usize> = Vec::new();
     let quota_b = if boundary.is_empty() {
         0
     } else {
         k.div_ceil(2)
     };
-    for (list, is_b) in [(&boundary, true), (&others, false)] {
-        let quota = if is_b { quota_b } else { k - picks.len() };
-        let start = picks.len();
-        for (_, x, sigma) in list.iter() {
-            if picks.len() - start >= quota {
-                break;
-            }
-            let u = unit(x);
-            let clear = picks.iter().all(|p| {
-                let q = unit(&p.x);
-                u.iter().zip(&q).map(|(a, b)| (a - b).powi(2)).sum::<f64>()
-                    >= min_distance * min_distance
-            });
-            if clear {
-                picks.push(Pick {
-                    x: *x,
-                    sigma_kg: *sigma,
-                    boundary: is_b,
-                });
-            }
+    for &(_, i) in &boundary {
+        if chosen.len() >= quota_b {
+            break;
+        }
+        if clear(i, &chosen) {
+            chosen.push(i);
         }
     }
-    Ok(picks)
+    let n_boundary = chosen.len();
+    imse_picks(s, candidates, k, &mut chosen, &clear)?;
+    Ok(chosen
+        .iter()
+        .enumerate()
+        .map(|(rank, &i)| Pick {
+            x: [candidates[i][0], candidates[i][1], candidates[i][2]],
+            sigma_kg: sigma[i],
+            boundary: rank < n_boundary,
+        })
+        .collect())
+}
+
+/// Adds picks to `chosen` until it has `k`, each the candidate whose addition most reduces the
+/// kriging variance summed over the reference points (the first [`IMSE_REFERENCE_POINTS`]
+/// candidates): `Σ_r cov(x_r, c)² / v(c)`, with the posterior covariances updated after every
+/// pick (and after the ones already in `chosen`) by the rank-one kriging update
+/// `cov'(x, y) = cov(x, y) − cov(x, p) cov(p, y) / v(p)` (Sacks, Welch, Mitchell & Wynn,
+/// *Stat. Sci.* 4, 409–423, 1989: the integrated-MSE design criterion).
+fn imse_picks(
+    s: &Surrogate,
+    candidates: &[Vec<f64>],
+    k: usize,
+    chosen: &mut Vec<usize>,
+    clear: &dyn Fn(usize, &[usize]) -> bool,
+) -> Result<()> {
+    let model = s.model();
+    let mut ev = model.sigma_evaluator()?;
+    let nc = candidates.len();
+    let nr = nc.min(IMSE_REFERENCE_POINTS);
+    let mut white = Vec::with_capacity(nc);
+    let mut v = Vec::with_capacity(nc);
+    for c in candidates {
+        let (a, var) = ev.whitened_kernel(c)?;
+        white.push(a);
+        v.push(var);
+    }
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let base_cov = |i: usize, j: usize| {
+        model.kernel_between(&candidates[i], &candidates[j]) - dot(&white[i], &white[j])
+    };
+    // cov[r][c] for the reference points, and the rank-one factors of the picks so far
+    let mut cov: Vec<Vec<f64>> = (0..nr)
+        .map(|r| (0..nc).map(|c| base_cov(r, c)).collect())
+        .collect();
+    let mut factors: Vec<Vec<f64>> = Vec::new();
+    let mut condition_on = |p: usize, cov: &mut Vec<Vec<f64>>, v: &mut Vec<f64>| {
+        if v[p] <= 1e-14 {
+            return;
+        }
+        let sp = v[p].sqrt();
+        let w: Vec<f64> = (0..nc)
+            .map(|c| {
+                let prior: f64 = factors.iter().map(|u: &Vec<f64>| u[c] * u[p]).sum();
+                (base_cov(c, p) - prior) / sp
+            })
+            .collect();
+        for (c, vc) in v.iter_mut().enumerate() {
+            *vc = (*vc - w[c] * w[c]).max(0.0);
+        }
+        for (r, row) in cov.iter_mut().enumerate() {
+            for (c, x) in row.iter_mut().enumerate() {
+                *x -= w[r] * w[c];
+            }
+        }
+        factors.push(w);
+    };
+    for &p in chosen.iter() {
+        condition_on(p, &mut cov, &mut v);
+    }
+    while chosen.len() < k {
+        let best = (0..nc)
+            .filter(|&c| v[c] > 1e-14 && !chosen.contains(&c) && clear(c, chosen))
+            .map(|c| (cov.iter().map(|row| row[c] * row[c]).sum::<f64>() / v[c], c))
+            .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)));
+        let Some((_, p)) = best else { break };
+        chosen.push(p);
+        condition_on(p, &mut cov, &mut v);
+    }
+    Ok(())
 }
 
 /// Solves an infill point from the stored solution of its nearest solved study sample, and

@@ -556,6 +556,18 @@ impl RbfModel {
         self.sigma_evaluator()?.predict(x)
     }
 
+    /// The kernel `φ(‖S(z_x − z_y)‖)` between two points in physical units.
+    pub fn kernel_between(&self, x: &[f64], y: &[f64]) -> f64 {
+        let r2: f64 = x
+            .iter()
+            .zip(y)
+            .zip(&self.inputs)
+            .zip(&self.input_scales)
+            .map(|(((a, b), ax), s)| ((ax.normalise(*a) - ax.normalise(*b)) * s).powi(2))
+            .sum();
+        gaussian_kernel(self.epsilon, r2)
+    }
+
     /// Reference prediction with the library `exp` and no vectorisation (for tests and the
     /// benchmark's accuracy check).
     pub fn predict_reference(&self, x: &[f64]) -> Result<f64> {
@@ -682,6 +694,15 @@ impl SigmaEvaluator<'_> {
     pub fn kriging_variance(&mut self, x: &[f64]) -> Result<f64> {
         self.kernel_vector(x)?;
         Ok(self.variance.unit_variance(&mut self.k, &self.mean.z))
+    }
+
+    /// `(a, v)` at `x`: the whitened kernel vector `a = L⁻¹k(x)` (`A = LLᵀ`) and the unit
+    /// kriging variance `v(x)`; with them the posterior covariance of two points is
+    /// `φ(x, y) − a(x)·a(y)` (simple kriging: the polynomial tail's term is left out).
+    pub fn whitened_kernel(&mut self, x: &[f64]) -> Result<(Vec<f64>, f64)> {
+        self.kernel_vector(x)?;
+        let v = self.variance.unit_variance(&mut self.k, &self.mean.z);
+        Ok((self.k.clone(), v))
     }
 
     /// The prediction at `x`, leaving the kernel vector `k_i = φ(‖S(z − z_i)‖)` in `self.k`
