@@ -622,6 +622,7 @@ fn refine_one_round_on_the_micro_study() {
     assert!(rdir.join("maps/drl_propellant_map.png").exists());
     assert!(rdir.join("maps/drl_propellant_sigma_map.png").exists());
     assert_eq!(journal_ids(&rdir.join("round_1")).len(), 2);
+    assert!(rdir.join("round_1/surrogate.json").exists());
     // Resumed: the same picks, nothing solved again, the same report.
     refine(&[]);
     assert_eq!(journal_ids(&rdir.join("round_1")).len(), 2);

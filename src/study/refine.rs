@@ -30,7 +30,9 @@
 //!    feasibility differs from the solved one).
 //!
 //! The study's own files are not changed: the refined surrogate, its fit report, its maps and
-//! `refine.json` (one entry per round, round 0 = before any infill) go to `STUDY/refine/`.
+//! `refine.json` (one entry per round, round 0 = before any infill) go to `STUDY/refine/`, and
+//! the surrogate after each round to `STUDY/refine/round_<r>/surrogate.json` (a later round is
+//! not always better: see `docs/validation.md`).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -476,6 +478,8 @@ pub fn refine_study(
             smp
         }));
         (s, rep) = fit(&design, &records)?;
+        // every round's surrogate is kept: a later round is not always the better one
+        s.save(round_dir.join(super::run::SURROGATE_FILE))?;
         reports.push(round_report(
             round,
             &picks,
