@@ -215,3 +215,62 @@ fn kkt_tolerance_hundredfold_keeps_the_nominal_verdict() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `mecomap sweep` (#18): the DRL nominal point at two dry masses. The dry mass enters the
+/// problem only through the landing-mass floor, which is not active at this point, so the
+/// optimum is the same trajectory: the propellant agrees within 0.05 kg (twice the solver's
+/// termination figure in kilograms, `tightening_gain_kg` ≈ 0.02 kg) and the margin moves by
+/// exactly the 100 kg of dry mass. The table and the figure are written; a bad key, a bad value
+/// and a malformed `--set` are refused in one line before anything is solved.
+#[test]
+fn sweep_of_the_dry_mass_moves_the_margin_only() {
+    let out = std::env::temp_dir().join(format!("mecomap-sweep-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = out.to_str().unwrap();
+    let (c, stdout, e) = mecomap(&[
+        "sweep",
+        "--strategy",
+        "drl",
+        "--velocity",
+        "1900",
+        "--fpa",
+        "50",
+        "--altitude",
+        "85",
+        "--set",
+        "vehicle.dry_mass_kg=900,1000",
+        "--out",
+        o,
+    ]);
+    assert_eq!(c, 0, "{stdout}\n{e}");
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    assert!(csv.starts_with("vehicle.dry_mass_kg,status,feasible,landing_mass_kg,propellant_kg"));
+    let num = |r: &[&str], i: usize| r[i].parse::<f64>().unwrap();
+    assert!(
+        rows.iter().all(|r| r[1] == "optimal" && r[2] == "true"),
+        "{csv}"
+    );
+    assert!((num(&rows[0], 4) - num(&rows[1], 4)).abs() < 0.05, "{csv}");
+    assert!(
+        (num(&rows[0], 5) - num(&rows[1], 5) - 100.0).abs() < 0.05,
+        "{csv}"
+    );
+    assert!(out.join("sweep.png").exists() && out.join("sweep.svg").exists());
+    for (set, needle) in [
+        ("vehicle.bogus=1", "vehicle.bogus"),
+        ("vehicle.dry_mass_kg=-5", "vehicle.dry_mass_kg"),
+        ("nonsense", "--set"),
+    ] {
+        let (c, _, e) = mecomap(&["sweep", "--strategy", "drl", "--set", set, "--out", o]);
+        assert_eq!(c, 2, "{set}: {e}");
+        assert_eq!(e.lines().count(), 1, "{set}: {e}");
+        assert!(e.contains(needle), "{set}: {e}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -217,6 +217,19 @@ pub enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// One MECO point solved while one configuration key varies (a model assumption's
+    /// effect on the optimum and the verdict): a table and a figure.
+    Sweep {
+        /// The MECO point and configuration, as for `solve`.
+        #[command(flatten)]
+        meco: MecoArgs,
+        /// The key and its values, e.g. vehicle.dry_mass_kg=900,950,1000.
+        #[arg(long, value_name = "KEY=V1,V2,..")]
+        set: String,
+        /// Output folder (default: results/sweep).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
     /// Merge sharded study folders.
     Merge {
         /// Shard folders.

@@ -4,8 +4,10 @@
 
 mod args;
 mod commands;
+mod meco_input;
 mod study_cmds;
 mod surrogate_cmds;
+mod sweep_cmd;
 
 use clap::Parser;
 use std::process::ExitCode;

@@ -804,4 +804,57 @@ impl Config {
     pub fn to_toml_string(&self) -> String {
         toml::to_string_pretty(self).unwrap_or_default()
     }
+
+    /// This configuration with the dotted `key` (e.g. `vehicle.dry_mass_kg`) set to `value`
+    /// (TOML syntax: a number, `true`/`false`, or a string), loaded and validated as a file
+    /// named `source` would be: an unknown key, a wrong type or an out-of-range value is a
+    /// [`ConfigError`] naming the key.
+    pub fn with_override(&self, key: &str, value: &str, source: &Path) -> Result<Self> {
+        let mut doc: toml::Table =
+            toml::from_str(&self.to_toml_string()).map_err(|e| ConfigError::Syntax {
+                file: source.to_path_buf(),
+                line: 0,
+                message: one_line(e.message()),
+            })?;
+        let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
+            Ok(mut t) => t
+                .remove("v")
+                .unwrap_or(toml::Value::String(value.to_string())),
+            Err(_) => toml::Value::String(value.to_string()),
+        };
+        let parts: Vec<&str> = key.split('.').collect();
+        let mut table = &mut doc;
+        for p in &parts[..parts.len() - 1] {
+            table = match table
+                .entry(p.to_string())
+                .or_insert_with(|| toml::Value::Table(Default::default()))
+            {
+                toml::Value::Table(t) => t,
+                _ => {
+                    return Err(ConfigError::Invalid {
+                        file: source.to_path_buf(),
+                        violation: Violation {
+                            key: key.to_string(),
+                            expected: format!("a key inside a table, but `{p}` is a value"),
+                        },
+                    })
+                }
+            };
+        }
+        table.insert(parts[parts.len() - 1].to_string(), parsed);
+        let text = toml::to_string(&doc).unwrap_or_default();
+        // the generated text's line numbers mean nothing to the user: name the key only
+        Self::from_toml_str(&text, source).map_err(|e| match e {
+            ConfigError::Key {
+                file, key, message, ..
+            } => ConfigError::Invalid {
+                file,
+                violation: Violation {
+                    key,
+                    expected: message,
+                },
+            },
+            other => other,
+        })
+    }
 }
