@@ -12,6 +12,18 @@ use crate::study::run::{refit_study, run_strategy, StrategyOutcome};
 /// The configuration `mecomap run` uses without an argument.
 pub const DEFAULT_RUN_CONFIG: &str = "configs/paper.toml";
 
+/// The batch options of a command: `--jobs` (0 = all cores), the configuration's time budget
+/// and multistart retries, the progress bar unless `--quiet`.
+fn batch_options(cfg: &Config, jobs: Option<usize>, quiet: bool) -> BatchOptions {
+    BatchOptions {
+        jobs: jobs.unwrap_or(0),
+        time_budget_s: cfg.solver.time_budget_s,
+        retries: cfg.solver.multistarts as usize,
+        progress: !quiet,
+        ..BatchOptions::default()
+    }
+}
+
 /// Neighbours each outlier is re-solved from by `run` (unless `--no-outlier-pass`).
 pub const OUTLIER_NEIGHBOURS: usize = 4;
 
@@ -54,10 +66,6 @@ pub fn run_cmd(
         anyhow::bail!("--jobs: expected at least 1 worker");
     }
     let opts = BatchOptions {
-        jobs: jobs.unwrap_or(0),
-        time_budget_s: cfg.solver.time_budget_s,
-        retries: cfg.solver.multistarts as usize,
-        progress: !quiet,
         shard,
         resume_other_version: resume_anyway,
         outlier_neighbours: if no_outlier_pass {
@@ -65,7 +73,7 @@ pub fn run_cmd(
         } else {
             OUTLIER_NEIGHBOURS
         },
-        ..BatchOptions::default()
+        ..batch_options(&cfg, jobs, quiet)
     };
     let t0 = std::time::Instant::now();
     eprintln!(
@@ -304,13 +312,7 @@ pub fn dispersion_cmd(
         PathBuf::from("results").join(stem)
     });
     let study_cfg = crate::study::run::study_config(&dcfg.study)?;
-    let opts = BatchOptions {
-        jobs: jobs.unwrap_or(0),
-        time_budget_s: study_cfg.solver.time_budget_s,
-        retries: study_cfg.solver.multistarts as usize,
-        progress: !quiet,
-        ..BatchOptions::default()
-    };
+    let opts = batch_options(&study_cfg, jobs, quiet);
     eprintln!(
         "mecomap dispersion {} → {} ({} draws, {} re-solved)",
         config.display(),
@@ -372,13 +374,7 @@ pub fn refine_cmd(
         );
     }
     let cfg = crate::study::run::study_config(study)?;
-    let batch = BatchOptions {
-        jobs: jobs.unwrap_or(0),
-        time_budget_s: cfg.solver.time_budget_s,
-        retries: cfg.solver.multistarts as usize,
-        progress: !quiet,
-        ..BatchOptions::default()
-    };
+    let batch = batch_options(&cfg, jobs, quiet);
     eprintln!(
         "mecomap refine {}: {} round(s) of {} point(s) → {}",
         study.display(),

@@ -105,6 +105,33 @@ pub(crate) fn vf_bounds(s: &Surrogate) -> ((f64, f64), (f64, f64)) {
     ((i[0].lo, i[0].hi), (i[1].lo, i[1].hi))
 }
 
+/// The slices of the third variable the maps of `strategy` are drawn at (`[maps]`), checked
+/// non-empty and finite.
+fn map_slices(cfg: &Config, strategy: Strategy) -> Result<&[f64]> {
+    let (slices, key) = match strategy {
+        Strategy::Rtls => (&cfg.maps.rtls_downrange_km, "rtls_downrange_km"),
+        Strategy::Drl => (&cfg.maps.drl_altitude_km, "drl_altitude_km"),
+    };
+    if slices.is_empty() || slices.iter().any(|s| !s.is_finite()) {
+        return Err(ReportError::Invalid(format!(
+            "{}: the map slices (maps.{key}) must be a non-empty list of finite values",
+            strategy_title(strategy)
+        )));
+    }
+    Ok(slices)
+}
+
+/// The records with finite inputs, grouped by the slice nearest their third coordinate.
+fn records_by_slice<'r>(slices: &[f64], records: &'r [SolveRecord]) -> Vec<Vec<&'r SolveRecord>> {
+    let mut by_slice: Vec<Vec<&SolveRecord>> = vec![Vec::new(); slices.len()];
+    for r in records {
+        if r.velocity_m_s.is_finite() && r.fpa_deg.is_finite() && r.third.is_finite() {
+            by_slice[nearest_slice(slices, r.third)].push(r);
+        }
+    }
+    by_slice
+}
+
 /// Writes the performance maps of `strategy` into `out_dir`:
 /// `<strategy>_propellant_map` (small multiples over the slices of `cfg.maps`, one shared
 /// colour scale) and `<strategy>_propellant_<downrange|altitude>_<value>km` (one figure per
@@ -119,19 +146,7 @@ pub fn performance_maps(
 ) -> Result<Figures> {
     let name = strategy_title(strategy);
     check_study_surrogate(surrogate, name)?;
-    let slices = match strategy {
-        Strategy::Rtls => &cfg.maps.rtls_downrange_km,
-        Strategy::Drl => &cfg.maps.drl_altitude_km,
-    };
-    if slices.is_empty() || slices.iter().any(|s| !s.is_finite()) {
-        return Err(ReportError::Invalid(format!(
-            "{name}: the map slices (maps.{}) must be a non-empty list of finite values",
-            match strategy {
-                Strategy::Rtls => "rtls_downrange_km",
-                Strategy::Drl => "drl_altitude_km",
-            }
-        )));
-    }
+    let slices = map_slices(cfg, strategy)?;
     let n = resolution(cfg.maps.resolution)?;
     let ((v0, v1), (g0, g1)) = vf_bounds(surrogate);
     let vs = Grid2::linspace(v0, v1, n);
@@ -181,12 +196,7 @@ pub fn performance_maps(
     };
 
     // Samples to the slice nearest their third coordinate.
-    let mut by_slice: Vec<Vec<&SolveRecord>> = vec![Vec::new(); slices.len()];
-    for r in records {
-        if r.velocity_m_s.is_finite() && r.fpa_deg.is_finite() && r.third.is_finite() {
-            by_slice[nearest_slice(slices, r.third)].push(r);
-        }
-    }
+    let by_slice = records_by_slice(slices, records);
     let errors = SurrogateErrors::of(surrogate).annotation();
     let void = "infeasible (margin < 0 or nearest sample failed)";
     let mut panels = Vec::new();
@@ -250,10 +260,7 @@ pub fn sigma_maps(
 ) -> Result<Figures> {
     let name = strategy_title(strategy);
     check_study_surrogate(surrogate, name)?;
-    let slices = match strategy {
-        Strategy::Rtls => &cfg.maps.rtls_downrange_km,
-        Strategy::Drl => &cfg.maps.drl_altitude_km,
-    };
+    let slices = map_slices(cfg, strategy)?;
     let n = resolution(cfg.maps.resolution)?;
     let ((v0, v1), (g0, g1)) = vf_bounds(surrogate);
     let vs = Grid2::linspace(v0, v1, n);
@@ -290,12 +297,7 @@ pub fn sigma_maps(
         .flat_map(|f| f.1.iter())
         .fold(0.0f64, |a, &b| a.max(b));
     let hi = if hi > 0.0 { hi } else { 1.0 };
-    let mut by_slice: Vec<Vec<&SolveRecord>> = vec![Vec::new(); slices.len()];
-    for r in records {
-        if r.velocity_m_s.is_finite() && r.fpa_deg.is_finite() && r.third.is_finite() {
-            by_slice[nearest_slice(slices, r.third)].push(r);
-        }
-    }
+    let by_slice = records_by_slice(slices, records);
     let stem = out_dir.join(format!("{}_propellant_sigma_map", strategy.name()));
     let mut panels = Vec::new();
     for (k, (s, sigma, margin)) in fields.into_iter().enumerate() {

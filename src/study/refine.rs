@@ -41,7 +41,7 @@ use anyhow::{Context, Result};
 use mecomap_sampling::PointKind;
 use serde::Serialize;
 
-use crate::batch::{BatchOptions, BatchRecord, Sample, SampleSolver};
+use crate::batch::{BatchOptions, Sample, SampleSolver};
 use crate::config::{Config, Strategy};
 use crate::surrogate::{RbfParams, Surrogate};
 
@@ -275,23 +275,12 @@ impl<T: StrategyTag> SampleSolver for InfillSolver<'_, T> {
     type Record = Tagged<T>;
 
     fn solve(&self, sample: &Sample, warm: Option<&Tagged<T>>, deadline: Instant) -> Tagged<T> {
-        if warm.is_some() {
-            return self.inner.solve(sample, warm, deadline);
-        }
-        match self.nearest(sample) {
-            Some(w) => {
-                let r = self.inner.solve(sample, Some(w), deadline);
-                if r.is_success() {
-                    return r;
-                }
-                let cold = self.inner.solve(sample, None, deadline);
-                if r.better_than(&cold) {
-                    r
-                } else {
-                    cold
-                }
-            }
-            None => self.inner.solve(sample, None, deadline),
+        match warm {
+            Some(_) => self.inner.solve(sample, warm, deadline),
+            // the nearest stored solution as the parent: warm, cold when that fails
+            None => self
+                .inner
+                .solve_from_parent(sample, self.nearest(sample), deadline),
         }
     }
 

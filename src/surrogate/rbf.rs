@@ -536,11 +536,6 @@ impl RbfModel {
         Ok(self.variance()?.loo().to_vec())
     }
 
-    /// The bandwidth `h` of σ's local error level, in normalised kernel coordinates.
-    pub fn sigma_bandwidth(&self) -> Result<f64> {
-        Ok(self.variance()?.bandwidth())
-    }
-
     /// An evaluator of the prediction and its standard deviation σ (output units), holding
     /// scratch buffers; builds the variance factors on first use (one `n × n` Cholesky).
     pub fn sigma_evaluator(&self) -> Result<SigmaEvaluator<'_>> {
@@ -734,17 +729,18 @@ pub fn validate(
 ) -> Result<ValidationMetrics> {
     check_points(points, model.dims(), "test point")?;
     check_values(values, points.len(), "test-point truth")?;
-    let pred = model.predict_many(points)?;
-    let metrics = ValidationMetrics::from_predictions(&pred, values)?;
     // σ is part of the validation when the variance factors can be built.
     let Ok(mut ev) = model.sigma_evaluator() else {
-        return Ok(metrics);
+        let pred = model.predict_many(points)?;
+        return ValidationMetrics::from_predictions(&pred, values);
     };
-    let sigma = points
+    let (pred, sigma): (Vec<f64>, Vec<f64>) = points
         .iter()
-        .map(|p| ev.predict(p).map(|(_, s)| s))
-        .collect::<Result<Vec<f64>>>()?;
-    metrics.with_sigma(&pred, values, &sigma)
+        .map(|p| ev.predict(p))
+        .collect::<Result<Vec<(f64, f64)>>>()?
+        .into_iter()
+        .unzip();
+    ValidationMetrics::from_predictions(&pred, values)?.with_sigma(&pred, values, &sigma)
 }
 
 #[cfg(test)]

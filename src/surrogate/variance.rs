@@ -232,11 +232,6 @@ impl Variance {
         self.coverage
     }
 
-    /// The bandwidth `h` of the local error level, normalised kernel coordinates.
-    pub fn bandwidth(&self) -> f64 {
-        self.bandwidth
-    }
-
     /// `τ²(z)` at kernel coordinates `zk`, without the scored sample `exclude`; the weights are
     /// shifted by the nearest sample's so that they cannot all underflow far from the samples.
     fn local_error2(&self, zk: &[f64], exclude: Option<usize>) -> f64 {
