@@ -43,8 +43,11 @@
 //! limits ([`RecoveryPhase::limits`]) and, separately, for the others (the ballistic arc);
 //! the violation of each limit is `peak/limit − 1` over the constrained phases (≤ 0:
 //! satisfied), with the angle of attack counted only where the attitude is a control (it is
-//! identically 0 when prescribed base-first). The heat load `∫ q̇ dt` (J/m²) is the integral of
-//! the eighth state over all segments of all phases.
+//! identically 0 when prescribed base-first). Where a phase bounds the trim corridor
+//! ([`RecoveryPhase::trim_corridor`]) the excess α − α_max(M) is a peak too
+//! ([`LoadPeaks::trim_corridor_excess_deg`], against the edge without the optimiser's margin)
+//! and `α/α_max(M) − 1` a violation ([`ViolationFractions::trim_corridor`]). The heat load
+//! `∫ q̇ dt` (J/m²) is the integral of the eighth state over all segments of all phases.
 //!
 //! # Tolerances (defaults of [`VerifySettings`])
 //!
@@ -317,6 +320,8 @@ pub struct LoadPeaks {
     pub axial_load_g: Peak,
     /// Largest angle of attack, degrees.
     pub aoa_deg: Peak,
+    /// Largest α − α_max(M) of the trim corridor, degrees (NaN where no corridor is bounded).
+    pub trim_corridor_excess_deg: Peak,
     /// Lowest altitude, m.
     pub min_altitude_m: Peak,
 }
@@ -329,6 +334,7 @@ impl LoadPeaks {
             heat_flux_w_m2: Peak::none(),
             axial_load_g: Peak::none(),
             aoa_deg: Peak::none(),
+            trim_corridor_excess_deg: Peak::none(),
             min_altitude_m: Peak::none(),
         }
     }
@@ -338,6 +344,8 @@ impl LoadPeaks {
         self.heat_flux_w_m2.update(s.heat_flux_w_m2, s.time_s, 1.0);
         self.axial_load_g.update(s.axial_load_g, s.time_s, 1.0);
         self.aoa_deg.update(s.aoa_deg, s.time_s, 1.0);
+        self.trim_corridor_excess_deg
+            .update(s.corridor_excess_deg, s.time_s, 1.0);
         self.min_altitude_m.update(s.altitude_m, s.time_s, -1.0);
     }
     fn merge(&mut self, o: &LoadPeaks) {
@@ -345,6 +353,8 @@ impl LoadPeaks {
         self.heat_flux_w_m2.merge(&o.heat_flux_w_m2, 1.0);
         self.axial_load_g.merge(&o.axial_load_g, 1.0);
         self.aoa_deg.merge(&o.aoa_deg, 1.0);
+        self.trim_corridor_excess_deg
+            .merge(&o.trim_corridor_excess_deg, 1.0);
         self.min_altitude_m.merge(&o.min_altitude_m, -1.0);
     }
 }
@@ -361,6 +371,8 @@ pub struct ViolationFractions {
     pub axial_load: f64,
     /// Angle of attack (free-attitude phases only).
     pub aoa: f64,
+    /// Trim corridor, `α/α_max(M) − 1` (where it is bounded).
+    pub trim_corridor: f64,
 }
 
 impl ViolationFractions {
@@ -370,15 +382,17 @@ impl ViolationFractions {
             heat_flux: f64::NAN,
             axial_load: f64::NAN,
             aoa: f64::NAN,
+            trim_corridor: f64::NAN,
         }
     }
-    /// The largest of the four (NaN when none was evaluated).
+    /// The largest of the five (NaN when none was evaluated).
     pub fn max(&self) -> f64 {
         [
             self.dynamic_pressure,
             self.heat_flux,
             self.axial_load,
             self.aoa,
+            self.trim_corridor,
         ]
         .into_iter()
         .filter(|v| !v.is_nan())
@@ -394,6 +408,7 @@ impl ViolationFractions {
         Self::update(&mut self.heat_flux, o.heat_flux);
         Self::update(&mut self.axial_load, o.axial_load);
         Self::update(&mut self.aoa, o.aoa);
+        Self::update(&mut self.trim_corridor, o.trim_corridor);
     }
 }
 
@@ -458,6 +473,7 @@ struct LoadSample {
     heat_flux_w_m2: f64,
     axial_load_g: f64,
     aoa_deg: f64,
+    corridor_excess_deg: f64,
     altitude_m: f64,
 }
 
@@ -693,6 +709,9 @@ fn verify_phase(
                 heat_flux_w_m2: fs.heat_flux_w_m2,
                 axial_load_g: fs.axial_load_g,
                 aoa_deg: fs.cos_alpha.clamp(-1.0, 1.0).acos().to_degrees(),
+                corridor_excess_deg: rp
+                    .corridor_excess_deg(fs.mach, fs.cos_alpha)
+                    .unwrap_or(f64::NAN),
                 altitude_m: fs.altitude_m,
             };
             pv.peaks.add(&s);
@@ -703,6 +722,9 @@ fn verify_phase(
                 v.axial_load = s.axial_load_g / l.max_axial_load_g - 1.0;
                 if free {
                     v.aoa = s.aoa_deg / l.max_aoa_deg - 1.0;
+                    if s.corridor_excess_deg.is_finite() {
+                        v.trim_corridor = s.aoa_deg / (s.aoa_deg - s.corridor_excess_deg) - 1.0;
+                    }
                 }
                 pv.violations.merge(&v);
                 ViolationFractions::update(&mut seg.max_violation_fraction, v.max());
@@ -737,7 +759,7 @@ pub fn body_axis_angles_deg(rp: &RecoveryPhase, x: &[f64], axis: &[f64; 3]) -> (
 }
 
 /// The column names of [`trajectory_table`], in order.
-pub const TRAJECTORY_COLUMNS: [&str; 17] = [
+pub const TRAJECTORY_COLUMNS: [&str; 19] = [
     "t_s",
     "phase",
     "latitude_deg",
@@ -755,6 +777,8 @@ pub const TRAJECTORY_COLUMNS: [&str; 17] = [
     "downrange_km",
     "body_axis_elevation_deg",
     "body_axis_azimuth_deg",
+    "mach",
+    "trim_alpha_max_deg",
 ];
 
 /// The time history of a solution, sampled from the collocation interpolant (module docs) at
@@ -766,7 +790,8 @@ pub const TRAJECTORY_COLUMNS: [&str; 17] = [
 /// point (on the sphere of the Earth's mean radius), and the attitude: the body axis (from the
 /// nozzles toward the top, the thrust direction while burning) as its elevation above the local
 /// horizontal plane and its azimuth from north, clockwise, in [0°, 360°), in the local ENU frame
-/// of the figure ([`body_axis_angles_deg`]). At a phase boundary both phases' end points
+/// of the figure ([`body_axis_angles_deg`]), the Mach number, and the trim corridor's edge
+/// α_max(M) where the phase bounds it (NaN elsewhere). At a phase boundary both phases' end points
 /// appear (same time, the controls may jump). A point whose state or control is not finite
 /// gives a row of NaN.
 ///
@@ -826,7 +851,7 @@ pub fn trajectory_table(phases: &[RecoveryPhase], sol: &OcpSolution, dt_s: f64) 
                 Some(i) => (ps.states[i].clone(), ps.controls[i].clone()),
                 None => (ps.state_at(t), ps.control_at(t)),
             };
-            let row: [f64; 17] = match flight(rp, &x, &u) {
+            let row: [f64; 19] = match flight(rp, &x, &u) {
                 Some(Evaluated { axis, tau, .. }) => {
                     let p = crate::propagate::point(&rp.dynamics, t, &x, &axis, tau, rp.burning);
                     let (elevation, azimuth) = body_axis_angles_deg(rp, &x, &axis);
@@ -855,10 +880,14 @@ pub fn trajectory_table(phases: &[RecoveryPhase], sol: &OcpSolution, dt_s: f64) 
                         dr / 1e3,
                         elevation,
                         azimuth,
+                        p.mach,
+                        rp.trim_corridor
+                            .as_ref()
+                            .map_or(f64::NAN, |c| c.edge_deg(p.mach)),
                     ]
                 }
                 None => {
-                    let mut r = [f64::NAN; 17];
+                    let mut r = [f64::NAN; 19];
                     r[0] = t;
                     r
                 }

@@ -274,3 +274,57 @@ fn sweep_of_the_dry_mass_moves_the_margin_only() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A forced structure (`solver.structure`, issue #18's forced three-burn RTLS profile): at the
+/// RTLS nominal point, whose optimum has no entry burn, forcing a burn of at least 3 s gives a
+/// three-burn trajectory that costs more propellant than the two-burn one forced the other way,
+/// and both are feasible. Forcing the burn without a minimum duration is refused, naming the key.
+#[test]
+fn sweep_of_the_forced_structure_prices_the_entry_burn() {
+    let out = std::env::temp_dir().join(format!("mecomap-sweep-structure-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    let cfg = out.join("burn.toml");
+    std::fs::write(&cfg, "[solver]\nentry_burn_min_s = 3.0\n").unwrap();
+    let (c, stdout, e) = mecomap(&[
+        "sweep",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--strategy",
+        "rtls",
+        "--set",
+        "solver.structure=without_entry_burn,with_entry_burn",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(c, 0, "{stdout}\n{e}");
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    for (r, want) in rows.iter().zip(["without_entry_burn", "with_entry_burn"]) {
+        assert_eq!(r[col("status")], "optimal", "{csv}");
+        assert_eq!(r[col("feasible")], "true", "{csv}");
+        assert_eq!(r[col("structure")], want, "{csv}");
+    }
+    let p = |r: &[&str]| r[col("propellant_kg")].parse::<f64>().unwrap();
+    assert!(p(&rows[1]) > p(&rows[0]) + 1.0, "{csv}");
+    let (c, _, e) = mecomap(&[
+        "sweep",
+        "--strategy",
+        "rtls",
+        "--set",
+        "solver.structure=with_entry_burn",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(c, 2, "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(e.contains("solver.structure"), "{e}");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -1,7 +1,8 @@
 //! The nominal return-to-launch-site case (seed 001 Tables 2–3: 1700 m/s, FPA 70°, 35 km
 //! downrange to the pad, MECO at 85 km) solved end to end: optimal, feasible, on the ground
 //! within 0.1 m and on the pad within 1 m (SPEC §3 tolerances), every load limit met on the
-//! re-propagated trajectory within 1 % (issue #5), with a boost-back that reverses
+//! re-propagated trajectory within 1 % (issue #5) and α inside the trim corridor within 0.1°
+//! (issue #18), with a boost-back that reverses
 //! the horizontal velocity, and a physically sensible landing mass (between the dry mass
 //! 950 kg and the MECO mass 2000 kg; RTLS costs more propellant than DRL, seed 001 Fig. 10).
 
@@ -76,6 +77,20 @@ fn nominal_rtls_solves_to_a_feasible_optimum_on_the_pad() {
     assert!(sol.peak_loads.aoa_deg <= c.max_aoa_rtls_deg * 1.001);
     assert!(sol.min_altitude_m >= -0.1);
     super::recovery_drl::assert_loads_hold_when_repropagated(&sol);
+    // the FQA's trim corridor (SPEC §3, issue #18): on the re-propagated trajectory α stays
+    // within 0.1° of α_max(M) in the aerodynamic coast, and the optimum rides the edge (it
+    // flies the 14.9° α limit without the corridor, 1.3–2.4° outside)
+    let ver = mecomap::verify::verify_solution(
+        &sol.phases,
+        sol.solution.as_ref().expect("a solution"),
+        &Default::default(),
+    )
+    .expect("verification");
+    let excess = ver.peaks_constrained.trim_corridor_excess_deg.value;
+    assert!(
+        excess <= 0.1 && excess > -0.3,
+        "α − α_max(M) peaks at {excess:+.3}° on the re-propagated trajectory"
+    );
     assert!(
         sol.landing_mass_kg > 950.0 && sol.landing_mass_kg < 2000.0,
         "{}",

@@ -9,7 +9,7 @@ use mecomap::aero::{AeroCoefficients, AeroModel};
 use mecomap::config::{Config, LhsKind, Strategy};
 use mecomap::report::{
     compare, drl_landing_map, performance_maps, sigma_maps, structure_map, trajectory_spectra,
-    Figures, TrajectoryTrace,
+    trim_corridor_figure, Figures, TrajectoryTrace,
 };
 use mecomap::study::fit::fit_study;
 use mecomap::study::{SolveRecord, StudyDesign};
@@ -435,6 +435,46 @@ fn report_trajectory_spectra() {
     check_figures(&f, 2);
     assert_eq!(f.notes.len(), 1, "the omitted n_x curve is noted");
     assert!(trajectory_spectra(&cfg, Strategy::Rtls, &[], None, &dir).is_err());
+}
+
+/// The trim-corridor figure: the coast's (Mach, α) of each time history (read from the
+/// `phase`, `mach` and `aoa_deg` columns of a trajectory CSV, other phases left out) over the
+/// corridor's edge; an error without any aerodynamic coast.
+#[test]
+fn report_trim_corridor_figure() {
+    let cfg = Config::default();
+    let corridor = mecomap::aero::TrimCorridor::built_in().unwrap();
+    let mut csv = String::from("phase,velocity_m_s,altitude_km,downrange_km,mach,aoa_deg\n");
+    for i in 0..=40 {
+        let m = 6.0 - 0.14 * f64::from(i);
+        let phase = if i < 5 {
+            "entry burn"
+        } else {
+            "aerodynamic coast"
+        };
+        let a = if i < 5 {
+            2.0
+        } else {
+            corridor.edge_deg(m) - 0.1
+        };
+        csv.push_str(&format!(
+            "{phase},{},{},{},{m},{a}\n",
+            300.0 * m,
+            60.0 - i as f64,
+            i
+        ));
+    }
+    let t = mecomap::study::trajectories::trace_of_csv(1540.0, &csv).unwrap();
+    assert_eq!(t.coast_mach_aoa.len(), 36);
+    assert!(t
+        .coast_mach_aoa
+        .iter()
+        .all(|&(m, a)| a < corridor.edge_deg(m)));
+    let dir = out_dir("trim_corridor");
+    let f = trim_corridor_figure(&cfg, Strategy::Rtls, &[t.clone(), t], &corridor, &dir).unwrap();
+    check_figures(&f, 1);
+    assert!(f.files[0].png.ends_with("rtls_trim_corridor.png"));
+    assert!(trim_corridor_figure(&cfg, Strategy::Rtls, &traces(), &corridor, &dir).is_err());
 }
 
 /// The corridor's axial-load curve with the configured (built-in) aerodynamics: drawn when

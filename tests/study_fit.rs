@@ -230,7 +230,8 @@ fn fit_reports_isotropic_and_anisotropic_shapes_and_keeps_the_better_loocv() {
 /// interior design sample moved 40 kg below its neighbours' optimum (a worse local optimum) is
 /// flagged, first; the unperturbed field flags at most 2 of its 64 samples (a false flag costs
 /// a few warm re-solves and keeps the better optimum, it changes no result). The surrogate's
-/// own leave-one-out errors would mask it: its nearest neighbour's is as large.
+/// own leave-one-out errors would mask it: its nearest neighbour's is as large. A test point
+/// moved 40 kg off is flagged too (the detector covers every solved sample).
 #[test]
 fn loo_outliers_flag_a_sample_off_its_neighbours_optimum() {
     let mut cfg = quick_cfg();
@@ -281,4 +282,15 @@ fn loo_outliers_flag_a_sample_off_its_neighbours_optimum() {
         flagged.len() <= clean.len() + 1,
         "{flagged:?} against {clean:?}"
     );
+    recs[victim].margin_kg += 40.0;
+    let test = d
+        .samples
+        .iter()
+        .filter(|s| !s.kind.is_design())
+        .map(|s| s.id)
+        .nth(2)
+        .unwrap();
+    recs[test].margin_kg -= 40.0;
+    let flagged = mecomap::study::fit::loo_outliers(&d, &recs, 3.0);
+    assert_eq!(flagged.first().map(|f| f.0), Some(test), "{flagged:?}");
 }

@@ -637,17 +637,22 @@ fn val_input_scales_round_trip_through_surrogate_json() {
 
 #[test]
 fn val_surrogate_json_without_input_scales_loads_isotropic() {
-    // The committed paper surrogates were written without `input_scales`. They load as
-    // isotropic models, predict the isotropic Gaussian sum of their stored parts (independent
-    // evaluation, tolerance 1e-12 × Σ|w|), and are written back byte for byte.
+    // A surrogate file written before the per-input shape parameters (the paper surrogates with
+    // their `input_scales` lines removed) loads as an isotropic model, predicts the isotropic
+    // Gaussian sum of its stored parts (independent evaluation, tolerance 1e-12 × Σ|w|), and is
+    // written back byte for byte.
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("mecomap-iso-json-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
     for study in ["rtls", "drl"] {
-        let path = root
+        let src = root
             .join("results/paper")
             .join(study)
             .join("surrogate.json");
-        let text = std::fs::read_to_string(&path).unwrap();
-        assert!(!text.contains("input_scales"), "{}", path.display());
+        let text = strip_input_scales(&std::fs::read_to_string(&src).unwrap());
+        assert!(!text.contains("input_scales"), "{}", src.display());
+        let path = dir.join(format!("{study}.json"));
+        std::fs::write(&path, &text).unwrap();
         let s = Surrogate::load(&path).unwrap();
         let m = s.model();
         assert!(m.is_isotropic());
@@ -659,8 +664,27 @@ fn val_surrogate_json_without_input_scales_loads_isotropic() {
             let (fast, slow) = (m.predict(&x).unwrap(), hand_eval(m, &x));
             assert!((fast - slow).abs() <= 1e-12 * sum_w, "{fast} vs {slow}");
         }
-        assert_eq!(s.to_json() + "\n", text, "{} rewritten", path.display());
+        assert_eq!(s.to_json(), text, "{} rewritten", path.display());
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `text` (pretty-printed surrogate JSON) without its `"input_scales": [ … ],` entries.
+fn strip_input_scales(text: &str) -> String {
+    let mut out = Vec::new();
+    let mut skipping = false;
+    for line in text.trim_end().lines() {
+        if line.trim_start().starts_with("\"input_scales\"") {
+            skipping = !line.trim_end().ends_with("],");
+            continue;
+        }
+        if skipping {
+            skipping = !line.trim().starts_with(']');
+            continue;
+        }
+        out.push(line);
+    }
+    out.join("\n")
 }
 
 /// The leave-one-out identity (Dubrule, *Math. Geology* 15, 1983): the kriging variance of the

@@ -118,6 +118,24 @@ impl CsvTable {
             .collect()
     }
 
+    /// Parses a column of `true` / `false`.
+    pub(crate) fn bool_column(&self, name: &str) -> Result<Vec<bool>> {
+        let k = self.column_index(name)?;
+        self.rows
+            .iter()
+            .enumerate()
+            .map(|(r, row)| match row[k].as_str() {
+                "true" => Ok(true),
+                "false" => Ok(false),
+                other => Err(AeroError::Csv {
+                    path: self.path.clone(),
+                    line: r + 2,
+                    message: format!("column `{name}`: `{other}` is not true or false"),
+                }),
+            })
+            .collect()
+    }
+
     /// The file.
     pub(crate) fn path(&self) -> &Path {
         &self.path

@@ -44,6 +44,7 @@
 //! [`model`]; the plume factor in [`plume`].
 
 pub mod correlations;
+pub mod corridor;
 mod csvio;
 pub mod database;
 pub mod fqa_maps;
@@ -54,6 +55,7 @@ pub mod trim;
 
 use std::path::{Path, PathBuf};
 
+pub use corridor::TrimCorridor;
 pub use database::{
     generate_untrimmed, AeroGeometry, AeroGrid, BodyAxisCoefficients, ComponentBuildUp,
     MomentReference, UntrimmedDatabase, UntrimmedModel,
@@ -169,6 +171,50 @@ pub fn generate_database(
         untrimmed,
         fqa,
     })
+}
+
+/// The flying-qualities analysis of the built-in model ([`AeroGeometry::default`],
+/// [`AeroGrid::default`], [`FqaSettings::default`]), computed once per process.
+pub(crate) fn built_in_fqa() -> Result<&'static FqaResult> {
+    static FQA: std::sync::OnceLock<FqaResult> = std::sync::OnceLock::new();
+    if let Some(f) = FQA.get() {
+        return Ok(f);
+    }
+    let model = ComponentBuildUp::new(AeroGeometry::default())?;
+    let grid = AeroGrid::default();
+    let fqa = flying_qualities(&model, &FqaSettings::default(), &grid.mach, &grid.alpha_deg)?;
+    Ok(FQA.get_or_init(|| fqa))
+}
+
+impl TrimCorridor {
+    /// The corridor of the built-in model (the shipped `configs/aero/trimmed.csv`).
+    pub fn built_in() -> Result<Self> {
+        Self::from_fqa(built_in_fqa()?)
+    }
+}
+
+/// The trim corridor of a configuration, from the same database as [`trimmed_model_for`]:
+/// the configured trimmed table (which must then carry `delta_trim_deg` and `trimmable`; fin
+/// limit [`FqaSettings::max_deflection_deg`], 15°), the built-in model's, or the
+/// configured geometry's FQA computed in memory.
+pub fn trim_corridor_for(cfg: &crate::config::Config) -> Result<TrimCorridor> {
+    let (geometry, settings) = fqa_maps::geometry_from_config(cfg);
+    let table = &cfg.vehicle.aero.trimmed_table;
+    if !table.is_empty() {
+        return TrimCorridor::from_csv(table, settings.max_deflection_deg);
+    }
+    if geometry == AeroGeometry::default() && settings == FqaSettings::default() {
+        TrimCorridor::built_in()
+    } else {
+        let model = ComponentBuildUp::new(geometry)?;
+        let grid = AeroGrid::default();
+        TrimCorridor::from_fqa(&flying_qualities(
+            &model,
+            &settings,
+            &grid.mach,
+            &grid.alpha_deg,
+        )?)
+    }
 }
 
 /// The trimmed aerodynamic model of a configuration: the trimmed table named by

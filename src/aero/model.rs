@@ -257,15 +257,7 @@ impl TrimmedAero {
         if let Some(m) = BUILT_IN.get() {
             return Ok(m.clone());
         }
-        let model = super::ComponentBuildUp::new(super::AeroGeometry::default())?;
-        let grid = super::AeroGrid::default();
-        let fqa = super::flying_qualities(
-            &model,
-            &super::FqaSettings::default(),
-            &grid.mach,
-            &grid.alpha_deg,
-        )?;
-        let aero = Self::from_table(&fqa.trimmed_table()?)?;
+        let aero = Self::from_table(&super::built_in_fqa()?.trimmed_table()?)?;
         Ok(BUILT_IN.get_or_init(|| aero).clone())
     }
 

@@ -548,6 +548,7 @@ fn print_solve_json(
             "max_heat_flux_w_m2": num(v.peaks_constrained.heat_flux_w_m2.value),
             "max_axial_load_g": num(v.peaks_constrained.axial_load_g.value),
             "max_aoa_deg": num(v.peaks_constrained.aoa_deg.value),
+            "max_trim_corridor_excess_deg": num(v.peaks_constrained.trim_corridor_excess_deg.value),
             "max_violation_fraction": num(v.max_violation_fraction),
             "heat_load_j_m2": num(v.heat_load_j_m2),
         })),

@@ -240,6 +240,9 @@ pub struct AeroConfig {
     pub plume_k_min: f64,
     /// Plume–aerodynamics interaction, thrust-coefficient scale C_T0.
     pub plume_ct0: f64,
+    /// Factor on the trimmed drag coefficient (1: the database as it is): a model-uncertainty
+    /// knob for `mecomap sweep`, e.g. 0.8–1.2 for the ±20 % of engineering correlations.
+    pub drag_scale: f64,
 }
 
 impl Default for AeroConfig {
@@ -249,6 +252,7 @@ impl Default for AeroConfig {
             trimmed_table: String::new(),
             plume_k_min: 0.3,
             plume_ct0: 1.0,
+            drag_scale: 1.0,
         }
     }
 }
@@ -305,6 +309,9 @@ pub struct ConstraintsConfig {
     pub max_aoa_rtls_deg: f64,
     /// Angle-of-attack limit for DRL, degrees.
     pub max_aoa_drl_deg: f64,
+    /// Impose the FQA's trim corridor α ≤ α_max(M) in the aerodynamic phase (SPEC §3;
+    /// [`crate::aero::corridor`]).
+    pub trim_corridor: bool,
     /// Touchdown speed (vertical, downward), m/s.
     pub touchdown_speed_m_s: f64,
     /// Attitude cone about the local vertical at touchdown, degrees.
@@ -327,6 +334,7 @@ impl Default for ConstraintsConfig {
             max_axial_load_g: 7.5,
             max_aoa_rtls_deg: 15.0,
             max_aoa_drl_deg: 5.0,
+            trim_corridor: true,
             touchdown_speed_m_s: 2.0,
             touchdown_attitude_deg: 5.0,
             touchdown_altitude_tol_m: 0.1,
@@ -607,6 +615,12 @@ pub struct SolverConfig {
     /// vanish, and one problem covers the structures with and without it; > 0: both
     /// structures are solved, the better kept.
     pub entry_burn_min_s: f64,
+    /// Which entry-burn structures are solved: `auto` (default: as `entry_burn_min_s` says),
+    /// `with_entry_burn` (only the three-burn profile; needs `entry_burn_min_s > 0`, or the
+    /// burn could vanish) or `without_entry_burn` (only the profile without the burn). A forced
+    /// structure is a model assumption (`mecomap sweep --set solver.structure=…`), not a tuning
+    /// knob: its optimum is the best trajectory of that profile.
+    pub structure: StructureChoice,
     /// Weight of the coasting-attitude regulariser.
     pub attitude_regularisation: f64,
     /// NLP method: `sqp` (trust-region Sℓ1QP, clarabel subproblems) or `interior_point`
@@ -619,6 +633,20 @@ pub struct SolverConfig {
     /// point ([`crate::batch::WarmTree`]): each sample starts from its parent's solution,
     /// cold from the guidance law when that fails. `false`: every sample cold.
     pub warm_start_tree: bool,
+}
+
+/// `solver.structure`: the entry-burn structures a solve may use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum StructureChoice {
+    /// One problem whose burn may vanish (`entry_burn_min_s = 0`), or both structures, the
+    /// better kept (`entry_burn_min_s > 0`).
+    #[default]
+    Auto,
+    /// Only the structure with an entry burn of at least `entry_burn_min_s`.
+    WithEntryBurn,
+    /// Only the structure without an entry burn.
+    WithoutEntryBurn,
 }
 
 /// `solver.method`.
@@ -646,6 +674,7 @@ impl Default for SolverConfig {
             starts_per_sample: 1,
             time_budget_s: 600.0,
             entry_burn_min_s: 0.0,
+            structure: StructureChoice::Auto,
             attitude_regularisation: 1e-3,
             method: NlpMethodChoice::InteriorPoint,
             polish_neighbours: 0,

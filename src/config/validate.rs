@@ -196,6 +196,7 @@ fn check_aero(k: &mut Checker, c: &Config) {
     let a = &c.vehicle.aero;
     k.within("vehicle.aero.plume_k_min", a.plume_k_min, 0.0, 1.0, "");
     k.positive("vehicle.aero.plume_ct0", a.plume_ct0);
+    k.within("vehicle.aero.drag_scale", a.drag_scale, 0.1, 10.0, "");
 }
 
 /// `environment`: gravitational parameter, Earth radius and rotation rate.
@@ -466,6 +467,14 @@ fn check_solver(k: &mut Checker, c: &Config) {
     }
     k.positive("solver.time_budget_s", so.time_budget_s);
     k.non_negative("solver.entry_burn_min_s", so.entry_burn_min_s);
+    if so.structure == super::StructureChoice::WithEntryBurn && so.entry_burn_min_s <= 0.0 {
+        k.fail(
+            "solver.structure",
+            "\"with_entry_burn\" forces the burn only with solver.entry_burn_min_s > 0 \
+             (with 0 the burn may vanish)"
+                .to_string(),
+        );
+    }
     k.non_negative("solver.attitude_regularisation", so.attitude_regularisation);
 }
 

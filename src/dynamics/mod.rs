@@ -11,7 +11,7 @@
 //! ṁ = −ṁ_engine(τ)            (0 while coasting)
 //! ```
 //!
-//! with `q = ½ρV²`, `D = q S C_D(M, cos α)`, `cos α = −u·v̂` (α ≈ 0 falling base-first) and the
+//! with `q = ½ρV²`, `D = q S C_D(M, cos α)` (times `[vehicle.aero] drag_scale`, 1 by default), `cos α = −u·v̂` (α ≈ 0 falling base-first) and the
 //! lift direction `k = (v̂ × u) × v̂ = u − (u·v̂) v̂`, whose norm is sin α, so the lift
 //! `L k̂ = q S (C_L/sin α) k` stays smooth through α = 0 (SPEC §2.4; no side force). The plume
 //! factor `k_p = k_min + (1 − k_min) exp(−C_T/C_T0)`, `C_T = F/(q S)`, reduces the aerodynamic
@@ -28,7 +28,7 @@
 use std::sync::Arc;
 
 use crate::aero::plume::PlumeInteraction;
-use crate::aero::AeroModel;
+use crate::aero::{AeroModel, TrimCorridor};
 use crate::atmosphere;
 use crate::autodiff::{vec3, Dual, Scalar};
 use crate::config::Config;
@@ -74,6 +74,11 @@ pub struct RecoveryDynamics {
     pub aero: Option<Arc<dyn AeroModel>>,
     /// Plume interaction.
     pub plume: PlumeInteraction,
+    /// Factor on the drag coefficient (`[vehicle.aero] drag_scale`, 1 by default).
+    pub drag_scale: f64,
+    /// The trim corridor α ≤ α_max(M) of the same aerodynamic database, when imposed
+    /// (`[constraints] trim_corridor`); the recovery problems bound it in the aerodynamic phase.
+    pub trim_corridor: Option<Arc<TrimCorridor>>,
 }
 
 impl std::fmt::Debug for RecoveryDynamics {
@@ -83,6 +88,8 @@ impl std::fmt::Debug for RecoveryDynamics {
             .field("vehicle", &self.vehicle)
             .field("aero", &self.aero.is_some())
             .field("plume", &self.plume)
+            .field("drag_scale", &self.drag_scale)
+            .field("trim_corridor", &self.trim_corridor.is_some())
             .finish()
     }
 }
@@ -99,15 +106,23 @@ impl RecoveryDynamics {
                 k_min: cfg.vehicle.aero.plume_k_min,
                 ct0: cfg.vehicle.aero.plume_ct0,
             },
+            drag_scale: cfg.vehicle.aero.drag_scale,
+            trim_corridor: None,
         }
     }
 
     /// Build from a configuration with its trimmed aerodynamic model
     /// ([`crate::aero::trimmed_model_for`]: the configured trimmed table, else the built-in
-    /// model or the configured geometry's table computed in memory).
+    /// model or the configured geometry's table computed in memory) and, when
+    /// `[constraints] trim_corridor` and the aerodynamics are on, the trim corridor of the same
+    /// database ([`crate::aero::trim_corridor_for`]).
     pub fn from_config(cfg: &Config) -> crate::aero::Result<Self> {
         let model = crate::aero::trimmed_model_for(cfg)?;
-        Ok(Self::new(cfg, Some(Arc::new(model))))
+        let mut d = Self::new(cfg, Some(Arc::new(model)));
+        if cfg.constraints.trim_corridor && cfg.vehicle.aero.enabled {
+            d.trim_corridor = Some(Arc::new(crate::aero::trim_corridor_for(cfg)?));
+        }
+        Ok(d)
     }
 
     /// State derivative and flight state at `x`, controls `u` (body axis) and `tau`
@@ -148,7 +163,7 @@ impl RecoveryDynamics {
         let mut a_aero = [S::cst(0.0); 3];
         if let Some(model) = &self.aero {
             let c = model.coefficients(mach.re(), cos_alpha.re());
-            let cd = mach.chain2(cos_alpha, c.cd, c.dcd_dmach, c.dcd_dcos);
+            let cd = mach.chain2(cos_alpha, c.cd, c.dcd_dmach, c.dcd_dcos) * self.drag_scale;
             let cls = mach.chain2(
                 cos_alpha,
                 c.cl_over_sin,

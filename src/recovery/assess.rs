@@ -133,6 +133,9 @@ pub(crate) fn assess(
                 ] {
                     violation = violation.max(v);
                 }
+                if let Some(x) = rp.corridor_excess_deg(e.mach.re, e.cos_alpha.re) {
+                    violation = violation.max(aoa / (aoa - x) - 1.0);
+                }
             }
         }
     }

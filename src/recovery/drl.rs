@@ -113,7 +113,8 @@ fn build_drl_from(
     };
     let ballistic = mk(false, AttitudeMode::BaseFirst, ballistic_limits);
     let entry = mk(true, AttitudeMode::Free, Some(limits));
-    let aero = mk(false, AttitudeMode::Free, Some(limits));
+    let mut aero = mk(false, AttitudeMode::Free, Some(limits));
+    aero.trim_corridor = super::phase::corridor_for_limit(dynm, &limits, opts.aoa_margin_deg);
     let landing = mk(true, AttitudeMode::Free, Some(limits));
     let spec = match structure {
         Structure::WithEntryBurn => {

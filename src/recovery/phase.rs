@@ -25,6 +25,8 @@
 //!   q̇ = 1.7415e-4 √(ρ/R_n) V³ ≤ q̇_max
 //!   n_x ≤ n_x,max
 //!   cos α = −û·v̂ ≥ cos α_max        (free attitude only; α ≡ 0 when prescribed)
+//!   cos α − cos α_max(M) ≥ 0        (the trim corridor, where [`RecoveryPhase::trim_corridor`]
+//!                                    is set: the aerodynamic phase, crate::aero::corridor)
 //! ```
 //!
 //! All values and exact first derivatives come from one evaluation of
@@ -32,6 +34,7 @@
 
 use std::sync::Arc;
 
+use crate::aero::TrimCorridor;
 use crate::autodiff::{vec3, Dual, Scalar};
 use crate::dynamics::{RecoveryDynamics, NX};
 use crate::nlp::EvalError;
@@ -78,6 +81,8 @@ pub enum PathRow {
     AxialLoad,
     /// cos α ≥ cos α_max.
     CosAoa,
+    /// cos α − cos α_max(M) ≥ 0 (the FQA's trim corridor).
+    TrimCorridor,
 }
 
 /// One phase of a recovery problem (implements [`PhaseDynamics`]).
@@ -95,6 +100,23 @@ pub struct RecoveryPhase {
     pub altitude_scale_m: f64,
     /// Bounds of the ‖u‖² row (default `(1, 1)`: ‖u‖ = 1).
     pub unit_band: (f64, f64),
+    /// The trim corridor bounded in this phase (free attitude with limits only; `None`: not
+    /// imposed).
+    pub trim_corridor: Option<Arc<TrimCorridor>>,
+}
+
+/// The trim corridor of `dynamics` for a phase with `limits`, narrowed by `margin_deg`
+/// ([`crate::aero::TrimCorridor::with_margin`]); `None` when the dynamics carry none or when
+/// the constant α limit is inside the corridor at every Mach node (the row would be redundant:
+/// the DRL's 5° against α_max ≥ 12°).
+pub fn corridor_for_limit(
+    dynamics: &RecoveryDynamics,
+    limits: &PathLimits,
+    margin_deg: f64,
+) -> Option<Arc<TrimCorridor>> {
+    let c = dynamics.trim_corridor.as_ref()?;
+    (c.min_alpha_max_deg() - margin_deg < limits.max_aoa_deg)
+        .then(|| Arc::new(c.with_margin(margin_deg)))
 }
 
 /// Values and exact derivatives at one point.
@@ -112,6 +134,8 @@ pub struct PointEval {
     pub axial_load_g: D,
     /// cos α.
     pub cos_alpha: D,
+    /// Mach number.
+    pub mach: D,
     /// ‖u‖² (of the control before normalisation; 1 when prescribed).
     pub attitude_norm2: D,
 }
@@ -131,6 +155,7 @@ impl RecoveryPhase {
             limits,
             altitude_scale_m: 1000.0,
             unit_band: (1.0, 1.0),
+            trim_corridor: None,
         }
     }
 
@@ -158,6 +183,9 @@ impl RecoveryPhase {
             ]);
             if free {
                 rows.push(PathRow::CosAoa);
+                if self.trim_corridor.is_some() {
+                    rows.push(PathRow::TrimCorridor);
+                }
             }
         }
         rows
@@ -186,6 +214,7 @@ impl RecoveryPhase {
                 PathRow::HeatFlux => (-inf, lim.max_heat_flux_w_m2, lim.max_heat_flux_w_m2),
                 PathRow::AxialLoad => (-inf, lim.max_axial_load_g, lim.max_axial_load_g),
                 PathRow::CosAoa => (lim.max_aoa_deg.to_radians().cos(), inf, 1.0),
+                PathRow::TrimCorridor => (0.0, inf, 1.0),
             };
             lo.push(l);
             hi.push(h);
@@ -270,6 +299,7 @@ impl RecoveryPhase {
             heat_flux_w_m2: s.heat_flux_w_m2,
             axial_load_g: s.axial_load_g,
             cos_alpha: s.cos_alpha,
+            mach: s.mach,
             attitude_norm2: norm2,
         })
     }
@@ -285,8 +315,28 @@ impl RecoveryPhase {
                 PathRow::HeatFlux => e.heat_flux_w_m2,
                 PathRow::AxialLoad => e.axial_load_g,
                 PathRow::CosAoa => e.cos_alpha,
+                PathRow::TrimCorridor => self.corridor_row(e),
             })
             .collect()
+    }
+
+    /// `cos α − cos α_max(M)` of an evaluation (+∞-free: 1 when no corridor is set).
+    fn corridor_row(&self, e: &PointEval) -> D {
+        match &self.trim_corridor {
+            Some(c) => {
+                let (cm, dcm) = c.cos_alpha_max(e.mach.re);
+                e.cos_alpha - e.mach.chain(cm, dcm)
+            }
+            None => D::cst(1.0),
+        }
+    }
+
+    /// α − α_max(M) of an evaluation, deg (`None` without a corridor), with α_max(M) the
+    /// corridor's edge without the optimiser's margin.
+    pub fn corridor_excess_deg(&self, mach: f64, cos_alpha: f64) -> Option<f64> {
+        self.trim_corridor
+            .as_ref()
+            .map(|c| cos_alpha.clamp(-1.0, 1.0).acos().to_degrees() - c.edge_deg(mach))
     }
 
     fn fill(&self, vals: &[D], out: &mut [f64], dx: &mut [f64], du: &mut [f64]) {
@@ -388,11 +438,19 @@ mod tests {
             max_axial_load_g: 7.5,
             max_aoa_deg: 5.0,
         };
+        // an RTLS-like coast (α ≤ 15°) with the trim corridor, which binds below 15°
+        let rtls = PathLimits {
+            max_aoa_deg: 15.0,
+            ..lim
+        };
+        let mut coast = RecoveryPhase::new(dynm.clone(), false, AttitudeMode::Free, Some(rtls));
+        coast.trim_corridor = corridor_for_limit(&dynm, &rtls, 0.1);
         vec![
             RecoveryPhase::new(dynm.clone(), false, AttitudeMode::BaseFirst, None),
             RecoveryPhase::new(dynm.clone(), true, AttitudeMode::Free, Some(lim)),
             RecoveryPhase::new(dynm.clone(), false, AttitudeMode::Free, Some(lim)),
             RecoveryPhase::new(dynm, true, AttitudeMode::BaseFirst, Some(lim)),
+            coast,
         ]
     }
 
@@ -496,6 +554,38 @@ mod tests {
         assert_eq!(p[1].nu(), 4);
         assert_eq!(p[0].nu(), 0);
         assert_eq!(p[3].nu(), 1);
+        // the corridor row follows the α row; redundant under the DRL's 5°
+        assert_eq!(p[4].rows().last(), Some(&PathRow::TrimCorridor));
+        assert_eq!(p[4].rows().len(), 7);
+        let d = &p[4].dynamics;
+        let drl = p[1].limits.unwrap();
+        assert!(corridor_for_limit(d, &drl, 0.0).is_none());
+        let c = p[4].trim_corridor.as_ref().unwrap();
+        assert_eq!(c.margin_deg(), 0.1);
+        // the row is cos α − cos α_max(M): zero on the edge imposed with the margin
+        let (x, mut u) = point(&p[4]);
+        let e = p[4].evaluate(&x, &u).unwrap();
+        let row = p[4].row_values(&e)[6].re;
+        let want = e.cos_alpha.re - c.cos_alpha_max(e.mach.re).0;
+        assert!((row - want).abs() < 1e-15);
+        let excess = p[4].corridor_excess_deg(e.mach.re, e.cos_alpha.re).unwrap();
+        assert!(excess < 0.0, "{excess}");
+        // tilted to 20°: outside by 20° − α_max(M)
+        let v = [x[3], x[4], x[5]];
+        let n = vec3::norm(&v);
+        let side = vec3::cross(&v, &[0.0, 0.0, 1.0]);
+        let side = vec3::scale(&side, 1.0 / vec3::norm(&side));
+        let a = 20f64.to_radians();
+        for i in 0..3 {
+            u[i] = -v[i] / n * a.cos() + side[i] * a.sin();
+        }
+        let e = p[4].evaluate(&x, &u).unwrap();
+        let excess = p[4].corridor_excess_deg(e.mach.re, e.cos_alpha.re).unwrap();
+        assert!(
+            (excess - (20.0 - c.edge_deg(e.mach.re))).abs() < 1e-9,
+            "{excess}"
+        );
+        assert!(p[4].row_values(&e)[6].re < 0.0);
     }
 
     #[test]

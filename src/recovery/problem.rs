@@ -320,7 +320,7 @@ fn bound_segment_quarters(ph: &mut crate::ocp::Phase, rp: &RecoveryPhase, aoa: b
         .iter()
         .map(|r| match r {
             super::phase::PathRow::UnitAttitude => false,
-            super::phase::PathRow::CosAoa => aoa,
+            super::phase::PathRow::CosAoa | super::phase::PathRow::TrimCorridor => aoa,
             _ => true,
         })
         .collect();

@@ -118,7 +118,8 @@ fn build_rtls_from(
     let boost = mk(true, AttitudeMode::Free, None);
     let ballistic = mk(false, AttitudeMode::BaseFirst, Some(limits));
     let entry = mk(true, AttitudeMode::Free, Some(limits));
-    let aero = mk(false, AttitudeMode::Free, Some(limits));
+    let mut aero = mk(false, AttitudeMode::Free, Some(limits));
+    aero.trim_corridor = super::phase::corridor_for_limit(dynm, &limits, opts.aoa_margin_deg);
     let landing = mk(true, AttitudeMode::Free, Some(limits));
     let spec = match structure {
         Structure::WithEntryBurn => {

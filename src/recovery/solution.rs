@@ -32,6 +32,14 @@ pub enum RecoveryError {
     /// The problem description was rejected by the transcription.
     #[error("optimal control problem: {0}")]
     Ocp(#[from] crate::ocp::OcpError),
+    /// A warm start of a structure that `solver.structure` does not allow.
+    #[error("warm start of structure {got}, but solver.structure allows only {allowed}")]
+    Structure {
+        /// The structure allowed.
+        allowed: &'static str,
+        /// The warm start's.
+        got: &'static str,
+    },
 }
 
 /// Result type of the recovery module.

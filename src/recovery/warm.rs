@@ -282,6 +282,14 @@ pub fn solve_recovery_warm(
         });
     }
     inputs.check()?;
+    if cfg.solver.structure != crate::config::StructureChoice::Auto
+        && !opts.structures.contains(&warm.structure)
+    {
+        return Err(RecoveryError::Structure {
+            allowed: opts.structures.first().map_or("none", |s| s.as_str()),
+            got: warm.structure.as_str(),
+        });
+    }
     let (r, v) = inputs.ecef(cfg, &dynm.earth)?;
     let x0 = [r[0], r[1], r[2], v[0], v[1], v[2], cfg.vehicle.meco_mass_kg];
     let guess = warm.guess_for(&x0)?;

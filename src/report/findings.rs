@@ -81,6 +81,24 @@ pub struct StrategyFindings {
     /// Solved samples whose re-propagated loads exceed a configured limit by more than 1 %
     /// between the nodes ([`SolveRecord::over_load_limit`]; ringed on the maps).
     pub samples_over_load_limit: usize,
+    /// Solved samples whose re-propagated loads exceed a configured limit by more than SPEC
+    /// §3's `constraints.path_tol_fraction` (0.1 %).
+    pub samples_over_path_tolerance: usize,
+    /// That tolerance, as a fraction of each limit.
+    pub path_tol_fraction: f64,
+    /// Largest re-propagated `peak/limit − 1` over the solved samples.
+    pub max_load_limit_excess: f64,
+    /// Solved samples whose re-propagated α leaves the trim corridor by more than
+    /// [`TRIM_CORRIDOR_TOLERANCE_DEG`].
+    pub samples_outside_trim_corridor: usize,
+    /// Largest re-propagated α − α_max(M) over the solved samples, degrees (NaN: no corridor
+    /// bounded).
+    pub max_trim_corridor_excess_deg: f64,
+    /// The smallest computed margin over the samples, kg, and its MECO inputs (speed m/s, FPA
+    /// deg, third input km); NaN without one.
+    pub min_margin_kg: f64,
+    /// Where [`StrategyFindings::min_margin_kg`] is.
+    pub min_margin_at: [f64; 3],
     /// Samples proven infeasible (the margin problem converged to a negative margin).
     pub infeasible_samples: usize,
     /// Samples without a computed margin (failed solves).
@@ -90,6 +108,10 @@ pub struct StrategyFindings {
     /// The surrogate's errors.
     pub surrogate: SurrogateErrors,
 }
+
+/// How far outside the trim corridor a re-propagated α may be, degrees (the 0.1° by which
+/// issue #18 judges the corridor; the optimiser imposes it 0.1° inside for RTLS).
+pub const TRIM_CORRIDOR_TOLERANCE_DEG: f64 = 0.1;
 
 /// How a measurement relates to the paper's statement.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -261,10 +283,7 @@ pub fn strategy_findings(
         .iter()
         .filter(|r| r.feasible && r.structure == "without_entry_burn")
         .count();
-    let samples_over_load_limit = records
-        .iter()
-        .filter(|r| r.over_load_limit(&cfg.constraints, strategy))
-        .count();
+    let lc = LoadChecks::of(cfg, strategy, records);
     Ok(StrategyFindings {
         strategy: strategy.name().to_string(),
         grid_points_per_axis: n,
@@ -276,7 +295,14 @@ pub fn strategy_findings(
         samples: records.len(),
         feasible_samples,
         feasible_without_entry_burn,
-        samples_over_load_limit,
+        samples_over_load_limit: lc.over_load_limit,
+        path_tol_fraction: cfg.constraints.path_tol_fraction,
+        samples_over_path_tolerance: lc.over_path_tolerance,
+        max_load_limit_excess: lc.max_load_limit_excess,
+        samples_outside_trim_corridor: lc.outside_trim_corridor,
+        max_trim_corridor_excess_deg: lc.max_trim_corridor_excess_deg,
+        min_margin_kg: lc.min_margin_kg,
+        min_margin_at: lc.min_margin_at,
         infeasible_samples: records
             .iter()
             .filter(|r| r.has_margin() && !r.feasible)
@@ -285,6 +311,56 @@ pub fn strategy_findings(
         third_range_km: axes[2].hi - axes[2].lo,
         surrogate: SurrogateErrors::of(surrogate),
     })
+}
+
+/// The checks of the solved records behind [`StrategyFindings`]: load limits and the trim
+/// corridor on the re-propagated trajectories, and the smallest margin.
+struct LoadChecks {
+    over_load_limit: usize,
+    over_path_tolerance: usize,
+    max_load_limit_excess: f64,
+    outside_trim_corridor: usize,
+    max_trim_corridor_excess_deg: f64,
+    min_margin_kg: f64,
+    min_margin_at: [f64; 3],
+}
+
+impl LoadChecks {
+    fn of(cfg: &Config, strategy: Strategy, records: &[SolveRecord]) -> Self {
+        let solved: Vec<&SolveRecord> = records.iter().filter(|r| r.has_margin()).collect();
+        let excess: Vec<f64> = solved
+            .iter()
+            .map(|r| r.load_limit_excess(&cfg.constraints, strategy))
+            .collect();
+        let corridor: Vec<f64> = solved
+            .iter()
+            .map(|r| r.max_trim_corridor_excess_deg)
+            .filter(|v| v.is_finite())
+            .collect();
+        let nan_max = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::max);
+        let tightest = solved
+            .iter()
+            .filter(|r| r.margin_kg.is_finite())
+            .min_by(|a, b| a.margin_kg.total_cmp(&b.margin_kg));
+        Self {
+            over_load_limit: records
+                .iter()
+                .filter(|r| r.over_load_limit(&cfg.constraints, strategy))
+                .count(),
+            over_path_tolerance: excess
+                .iter()
+                .filter(|&&e| e > cfg.constraints.path_tol_fraction)
+                .count(),
+            max_load_limit_excess: nan_max(&excess),
+            outside_trim_corridor: corridor
+                .iter()
+                .filter(|&&e| e > TRIM_CORRIDOR_TOLERANCE_DEG)
+                .count(),
+            max_trim_corridor_excess_deg: nan_max(&corridor),
+            min_margin_kg: tightest.map_or(f64::NAN, |r| r.margin_kg),
+            min_margin_at: tightest.map_or([f64::NAN; 3], |r| [r.velocity_m_s, r.fpa_deg, r.third]),
+        }
+    }
 }
 
 /// The feasible fraction of the (velocity, FPA) plane of the surrogate at each map cut of the
@@ -436,14 +512,19 @@ fn rtls_claims(rtls: Option<&StrategyFindings>, out: &mut Vec<Claim>) {
         "RTLS is not feasible over the whole domain: there are void regions.",
         match rtls {
             Some(f) => {
+                let [v, g, d] = f.min_margin_at;
                 let text = format!(
                     "feasible on {:.1} % of the sampled volume; {} of {} samples feasible, {} \
-                     proven infeasible, {} failed to converge",
+                     proven infeasible, {} failed to converge; the smallest margin is {:+.1} kg \
+                     (at {v:.0} m/s, {g:.1}°, {d:.1} km). Which assumptions would make voids \
+                     (a forced entry burn, the axial-load limit, drag): `mecomap sweep` tables \
+                     in docs/validation.md, \"RTLS void regions\"",
                     100.0 * f.feasible_fraction,
                     f.feasible_samples,
                     f.samples,
                     f.infeasible_samples,
-                    f.failed_samples
+                    f.failed_samples,
+                    f.min_margin_kg
                 );
                 let v = if f.feasible_fraction < 0.99 || f.infeasible_samples > 0 {
                     Verdict::Agrees
@@ -563,14 +644,19 @@ fn drl_claims(drl: Option<&StrategyFindings>, out: &mut Vec<Claim>) {
         "DRL is feasible over the complete domain.",
         match drl {
             Some(f) => {
+                let [v, g, d] = f.min_margin_at;
                 let text = format!(
                     "feasible on {:.1} % of the sampled volume; {} of {} samples feasible, {} \
-                     proven infeasible, {} failed to converge",
+                     proven infeasible, {} failed to converge; the smallest margin is {:+.1} kg \
+                     (at {v:.0} m/s, {g:.1}°, {d:.1} km). Which assumptions would make voids \
+                     (a forced entry burn, the axial-load limit, drag): `mecomap sweep` tables \
+                     in docs/validation.md, \"RTLS void regions\"",
                     100.0 * f.feasible_fraction,
                     f.feasible_samples,
                     f.samples,
                     f.infeasible_samples,
-                    f.failed_samples
+                    f.failed_samples,
+                    f.min_margin_kg
                 );
                 let v = if f.feasible_fraction >= 0.99 && f.infeasible_samples == 0 {
                     Verdict::Agrees
@@ -737,6 +823,20 @@ pub fn findings_markdown(
         );
         let _ = writeln!(
             m,
+            "- {} solved samples exceed a load limit by more than {} % (SPEC §3's tolerance) on              the re-propagated trajectory; the largest excess is {:+.3} %",
+            f.samples_over_path_tolerance,
+            100.0 * f.path_tol_fraction,
+            100.0 * f.max_load_limit_excess
+        );
+        if f.max_trim_corridor_excess_deg.is_finite() {
+            let _ = writeln!(
+                m,
+                "- trim corridor (re-propagated α against the FQA's α_max(M) in the aerodynamic                  phase): {} samples outside by more than {TRIM_CORRIDOR_TOLERANCE_DEG}°, largest                  α − α_max {:+.3}°",
+                f.samples_outside_trim_corridor, f.max_trim_corridor_excess_deg
+            );
+        }
+        let _ = writeln!(
+            m,
             "- feasible on {:.1} % of a {}³ grid over the sampled domain; predicted propellant \
              {:.0}–{:.0} kg (5–95 %)",
             100.0 * f.feasible_fraction,
@@ -800,6 +900,13 @@ mod tests {
             feasible_samples: 10,
             feasible_without_entry_burn: 0,
             samples_over_load_limit: 0,
+            samples_over_path_tolerance: 0,
+            path_tol_fraction: 1e-3,
+            max_load_limit_excess: -0.01,
+            samples_outside_trim_corridor: 0,
+            max_trim_corridor_excess_deg: f64::NAN,
+            min_margin_kg: 400.0,
+            min_margin_at: [2000.0, 60.0, 70.0],
             infeasible_samples: 0,
             failed_samples: 0,
             third_range_km: 15.0,

@@ -42,8 +42,8 @@ pub use findings::{
 pub use landing::{drl_landing_map, structure_map};
 pub use performance::{performance_maps, sigma_maps};
 pub use spectra::{
-    aero_for_corridor, entry_corridor, trajectory_spectra, EntryCorridor, TracePoint,
-    TrajectoryTrace,
+    aero_for_corridor, entry_corridor, trajectory_spectra, trim_corridor_figure, EntryCorridor,
+    TracePoint, TrajectoryTrace,
 };
 
 use std::path::{Path, PathBuf};

@@ -48,6 +48,9 @@ pub struct TrajectoryTrace {
     pub landing_mass_kg: f64,
     /// The points, in time order.
     pub points: Vec<TracePoint>,
+    /// `(Mach, α in degrees)` along the aerodynamic coast, in time order (empty when the time
+    /// history has no such phase or columns): what the trim-corridor figure draws.
+    pub coast_mach_aoa: Vec<(f64, f64)>,
 }
 
 impl TrajectoryTrace {
@@ -63,7 +66,14 @@ impl TrajectoryTrace {
                     downrange_km: d,
                 })
                 .collect(),
+            coast_mach_aoa: Vec::new(),
         }
+    }
+
+    /// The same trace with its aerodynamic coast's `(Mach, α°)` points.
+    pub fn with_coast_mach_aoa(mut self, points: Vec<(f64, f64)>) -> Self {
+        self.coast_mach_aoa = points;
+        self
     }
 }
 
@@ -198,12 +208,22 @@ fn series_of(
     traces: &[TrajectoryTrace],
     xy: impl Fn(&TracePoint) -> (f64, f64),
 ) -> (Vec<Series>, bool) {
+    series_of_points(traces, |t| t.points.iter().map(&xy).collect())
+}
+
+/// One series per trace with at least two points of `points`, coloured by landing mass; and
+/// whether any has one.
+fn series_of_points(
+    traces: &[TrajectoryTrace],
+    points: impl Fn(&TrajectoryTrace) -> Vec<(f64, f64)>,
+) -> (Vec<Series>, bool) {
     let mut any_value = false;
     let series = traces
         .iter()
-        .filter(|t| t.points.len() >= 2)
-        .map(|t| {
-            let pts: Vec<(f64, f64)> = t.points.iter().map(&xy).collect();
+        .map(&points)
+        .zip(traces)
+        .filter(|(pts, _)| pts.len() >= 2)
+        .map(|(pts, t)| {
             if t.landing_mass_kg.is_finite() {
                 any_value = true;
                 Series::new(pts, SeriesColour::Value(t.landing_mass_kg))
@@ -321,6 +341,85 @@ pub fn trajectory_spectra(
     out.files.push(render_fig(
         &fig,
         &out_dir.join(format!("{}_spectrum_altitude_downrange", strategy.name())),
+    )?);
+    Ok(out)
+}
+
+/// Writes `<strategy>_trim_corridor`: the FQA's trim corridor α ≤ α_max(M) of `corridor` (its
+/// edge without margin, [`crate::aero::TrimCorridor::edge_deg`]) and the strategy's constant α
+/// limit in the Mach–α plane, with every trajectory's α(M) along the aerodynamic coast
+/// coloured by landing mass (seed 001 §3.6 corridor; Figs. 7/9 style).
+pub fn trim_corridor_figure(
+    cfg: &Config,
+    strategy: Strategy,
+    trajectories: &[TrajectoryTrace],
+    corridor: &crate::aero::TrimCorridor,
+    out_dir: &Path,
+) -> Result<Figures> {
+    let name = strategy_title(strategy);
+    let (series, any_value) = series_of_points(trajectories, |t| t.coast_mach_aoa.clone());
+    if series.is_empty() {
+        return Err(ReportError::Invalid(format!(
+            "{name} trim corridor: no trajectory with an aerodynamic coast"
+        )));
+    }
+    let (mach, _) = corridor.nodes();
+    let (m_lo, m_hi) = (mach[0], mach[mach.len() - 1]);
+    let m_top = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .fold(m_hi, f64::max);
+    let edge: Vec<(f64, f64)> = (0..=400)
+        .map(|i| {
+            let m = m_lo + (m_top - m_lo) * f64::from(i) / 400.0;
+            (m, corridor.edge_deg(m))
+        })
+        .collect();
+    let limit = match strategy {
+        Strategy::Rtls => cfg.constraints.max_aoa_rtls_deg,
+        Strategy::Drl => cfg.constraints.max_aoa_drl_deg,
+    };
+    let a_top = 1.1 * limit.max(corridor.nodes().1.iter().copied().fold(0.0, f64::max));
+    let mut fig = LinePlot::new(
+        format!(
+            "{name} trajectories: angle of attack in the aerodynamic coast and the trim corridor"
+        ),
+        Axis::new("Mach number", "-").with_range(0.0, 1.02 * m_top),
+        Axis::new("angle of attack", "deg").with_range(0.0, a_top),
+    );
+    let drawn = series.len();
+    fig.series = series;
+    if any_value {
+        fig = fig.with_colour_bar(ColourBar::new("landing mass", "kg"));
+    }
+    let bounded = if cfg.constraints.trim_corridor {
+        "bounded"
+    } else {
+        "not bounded ([constraints] trim_corridor = false)"
+    };
+    fig = fig
+        .with_limit(LimitLine::new(
+            format!(
+                "trim corridor α_max(M): fins at ±{:.0}° ({bounded})",
+                crate::aero::FqaSettings::default().max_deflection_deg
+            ),
+            LimitShape::Curve(edge),
+            LineStyle::new(Rgb(0, 158, 115), 2.4, Dash::Solid),
+        ))
+        .with_limit(LimitLine::new(
+            format!("α limit {limit}°"),
+            LimitShape::ConstantY(limit),
+            LineStyle::new(Rgb(213, 94, 0), 2.0, Dash::Dashed),
+        ))
+        .with_annotation(format!(
+            "{} trajectories; the fins trim the vehicle below the corridor's edge (its lower \
+             edge, static stability about α = 0, is not imposed)",
+            drawn
+        ));
+    let mut out = Figures::default();
+    out.files.push(render_fig(
+        &fig,
+        &out_dir.join(format!("{}_trim_corridor", strategy.name())),
     )?);
     Ok(out)
 }

@@ -232,9 +232,10 @@ fn is_design_record(design: &StudyDesign, r: &SolveRecord) -> bool {
 /// linear model in `d = 3` inputs, plus two.
 pub const OUTLIER_NEIGHBOURS_FIT: usize = 10;
 
-/// The fitted samples that sit off their neighbours' trend: for each, the leave-one-out residual
-/// of a local linear fit, `r_k = y_k − ℓ₋ₖ(x_k)` with `ℓ₋ₖ` the least-squares plane through its
-/// [`OUTLIER_NEIGHBOURS_FIT`] nearest fitted neighbours (normalised inputs), against the local
+/// The solved samples (design and test points with a computed margin) that sit off their
+/// neighbours' trend: for each, the leave-one-out residual of a local linear fit,
+/// `r_k = y_k − ℓ₋ₖ(x_k)` with `ℓ₋ₖ` the least-squares plane through its
+/// [`OUTLIER_NEIGHBOURS_FIT`] nearest solved neighbours (normalised inputs), against the local
 /// error scale `σ_k = 1.4826 · median_j |r_j|` over those neighbours (a robust standard
 /// deviation; floored at a quarter of the same over all samples). The sample with the largest
 /// `|r_k| / σ_k` above `k` is flagged and left out of every neighbourhood, and the search
@@ -246,12 +247,20 @@ pub const OUTLIER_NEIGHBOURS_FIT: usize = 10;
 /// sample's own (measured in `tests/study_fit.rs`: −36 kg at the sample, +41 kg at its nearest
 /// neighbour) and the sample is masked. A local plane fitted without the sample takes one
 /// tenth of the offset into each neighbour's residual.
+///
+/// Why the test points too: they are solved by the same batch, and a test point in a worse local
+/// optimum is a wrong answer of the solver like any other. Left alone it is charged to the
+/// surrogate (one DRL test point 76 kg below its neighbours' trend doubles the test RMSE). The
+/// detector never looks at the surrogate, so the test points stay an independent check of it.
 pub fn loo_outliers(
     design: &StudyDesign,
     records: &[SolveRecord],
     k: f64,
 ) -> Vec<(usize, f64, f64)> {
-    let fitted = fitted_records(design, records);
+    let fitted: Vec<&SolveRecord> = records
+        .iter()
+        .filter(|r| design.samples.get(r.id).is_some() && r.has_margin())
+        .collect();
     let n = fitted.len();
     let m = OUTLIER_NEIGHBOURS_FIT.min(n.saturating_sub(1));
     if m < 5 {

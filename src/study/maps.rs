@@ -81,6 +81,13 @@ pub fn write_study_maps(
             "trajectory spectra",
             report::trajectory_spectra(cfg, strategy, trajectories, aero_ref, &out),
         );
+        match crate::aero::trim_corridor_for(cfg) {
+            Ok(c) => keep(
+                "trim corridor",
+                report::trim_corridor_figure(cfg, strategy, trajectories, &c, &out),
+            ),
+            Err(e) => o.skipped.push(format!("trim corridor: {e}")),
+        }
     }
     o
 }

@@ -144,6 +144,10 @@ pub struct SolveRecord {
     /// Peak angle of attack at the collocation nodes, degrees.
     #[serde(default = "nan", deserialize_with = "nan_or_f64")]
     pub node_max_aoa_deg: f64,
+    /// Largest α − α_max(M) of the trim corridor on the re-propagated trajectory, degrees
+    /// (≤ 0: inside; NaN: no corridor bounded, e.g. DRL, whose 5° limit is inside it).
+    #[serde(default = "nan", deserialize_with = "nan_or_f64")]
+    pub max_trim_corridor_excess_deg: f64,
     /// The time history of a solved sample as CSV text (empty when none); not a column of
     /// `solutions.csv`: the batch writes it to `trajectories/<id>.csv` and
     /// `trajectories.parquet`.
@@ -193,12 +197,13 @@ pub struct SolveProfile {
 
 /// Columns of `solutions.csv` that are optional on reading (a curated table such as
 /// `results/paper` may lack them): read when present, NaN otherwise.
-const OPTIONAL_COLUMNS: [&str; 5] = [
+const OPTIONAL_COLUMNS: [&str; 6] = [
     "tightening_gain_kg",
     "node_max_dynamic_pressure_pa",
     "node_max_heat_flux_w_m2",
     "node_max_axial_load_g",
     "node_max_aoa_deg",
+    "max_trim_corridor_excess_deg",
 ];
 
 /// Margin differences below this are round-off for [`SolveRecord::better_than`], kg.
@@ -238,6 +243,7 @@ impl SolveRecord {
             node_max_heat_flux_w_m2: f64::NAN,
             node_max_axial_load_g: f64::NAN,
             node_max_aoa_deg: f64::NAN,
+            max_trim_corridor_excess_deg: f64::NAN,
             ..Default::default()
         }
     }
@@ -349,12 +355,13 @@ impl SolveRecord {
             if let Some(k) = header.iter().position(|h| h == "solve_time_s") {
                 r.solve_time_s = row[k].trim().parse().unwrap_or(f64::NAN);
             }
-            let optional: [&mut f64; 5] = [
+            let optional: [&mut f64; 6] = [
                 &mut r.tightening_gain_kg,
                 &mut r.node_max_dynamic_pressure_pa,
                 &mut r.node_max_heat_flux_w_m2,
                 &mut r.node_max_axial_load_g,
                 &mut r.node_max_aoa_deg,
+                &mut r.max_trim_corridor_excess_deg,
             ];
             for (name, f) in OPTIONAL_COLUMNS.iter().zip(optional) {
                 if let Some(k) = header.iter().position(|h| h == name) {
@@ -460,6 +467,7 @@ impl SolveRecord {
                 "node_max_heat_flux_w_m2",
                 "node_max_axial_load_g",
                 "node_max_aoa_deg",
+                "max_trim_corridor_excess_deg",
             ]
             .iter()
             .map(|s| s.to_string()),
@@ -534,6 +542,7 @@ impl SolveRecord {
             self.node_max_heat_flux_w_m2,
             self.node_max_axial_load_g,
             self.node_max_aoa_deg,
+            self.max_trim_corridor_excess_deg,
         ] {
             cells.push(num(v));
         }

@@ -13,7 +13,7 @@
 //! ```
 //!
 //! **Outlier pass** (with [`BatchOptions::outlier_neighbours`] = n > 0 and no polishing of
-//! every sample): the design samples whose margin is off the local plane through their
+//! every sample): the solved samples, design and test points, whose margin is off the local plane through their
 //! neighbours by more than [`OUTLIER_SIGMAS`] local robust standard deviations
 //! ([`super::fit::loo_outliers`]) — a worse local optimum than their neighbours', typically —
 //! are re-solved warm from each of their n nearest solved neighbours (the batch's polishing

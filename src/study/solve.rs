@@ -362,6 +362,7 @@ pub fn record_of(cfg: &Config, sample: &Sample, sol: &RecoverySolution) -> Solve
                 r.max_heat_flux_w_m2 = p.heat_flux_w_m2.value;
                 r.max_axial_load_g = p.axial_load_g.value;
                 r.max_aoa_deg = p.aoa_deg.value;
+                r.max_trim_corridor_excess_deg = p.trim_corridor_excess_deg.value;
                 if v.max_violation_fraction > cfg.constraints.path_tol_fraction {
                     r.reason = format!(
                         "re-propagated: a path limit exceeded by {:.2} % between the nodes",

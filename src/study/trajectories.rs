@@ -13,7 +13,12 @@ use super::record::SolveRecord;
 /// Columns a trace needs.
 const NEEDED: [&str; 3] = ["velocity_m_s", "altitude_km", "downrange_km"];
 
-/// The trace of one CSV time history (None when a needed column is missing).
+/// The phase whose α(M) the trim-corridor figure draws (the phase names of
+/// [`crate::recovery`]).
+const COAST_PHASE: &str = "aerodynamic coast";
+
+/// The trace of one CSV time history (None when a needed column is missing); its
+/// aerodynamic-coast `(Mach, α)` points when the `phase`, `mach` and `aoa_deg` columns are there.
 pub fn trace_of_csv(landing_mass_kg: f64, csv: &str) -> Option<TrajectoryTrace> {
     let t = Table::from_csv_text(csv).ok()?;
     let col = |n: &str| match t.column(n) {
@@ -27,7 +32,16 @@ pub fn trace_of_csv(landing_mass_kg: f64, csv: &str) -> Option<TrajectoryTrace> 
         .zip(d)
         .map(|((v, h), d)| (v, h, d))
         .collect();
-    Some(TrajectoryTrace::new(landing_mass_kg, pts))
+    let coast = match (t.column("phase"), col("mach"), col("aoa_deg")) {
+        (Some(Column::Str(phase)), Some(mach), Some(aoa)) => phase
+            .iter()
+            .zip(mach.into_iter().zip(aoa))
+            .filter(|(p, _)| p.as_str() == COAST_PHASE)
+            .map(|(_, ma)| ma)
+            .collect(),
+        _ => Vec::new(),
+    };
+    Some(TrajectoryTrace::new(landing_mass_kg, pts).with_coast_mach_aoa(coast))
 }
 
 /// The traces of the feasible records of a study folder, from `trajectories/<id>.csv`.
