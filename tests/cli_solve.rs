@@ -276,16 +276,20 @@ fn sweep_of_the_dry_mass_moves_the_margin_only() {
 }
 
 /// A forced structure (`solver.structure`, issue #18's forced three-burn RTLS profile): at the
-/// RTLS nominal point, whose optimum has no entry burn, forcing a burn of at least 3 s gives a
-/// three-burn trajectory that costs more propellant than the two-burn one forced the other way,
-/// and both are feasible. Forcing the burn without a minimum duration is refused, naming the key.
+/// RTLS nominal point, whose optimum has no entry burn, forcing a burn of at least 3 s and then
+/// 6 s gives three-burn trajectories, feasible, whose propellant grows with the burn. Forcing the
+/// burn without a minimum duration is refused, naming the key.
 #[test]
 fn sweep_of_the_forced_structure_prices_the_entry_burn() {
     let out = std::env::temp_dir().join(format!("mecomap-sweep-structure-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     std::fs::create_dir_all(&out).unwrap();
     let cfg = out.join("burn.toml");
-    std::fs::write(&cfg, "[solver]\nentry_burn_min_s = 3.0\n").unwrap();
+    std::fs::write(
+        &cfg,
+        "[solver]\nstructure = \"with_entry_burn\"\nentry_burn_min_s = 3.0\n",
+    )
+    .unwrap();
     let (c, stdout, e) = mecomap(&[
         "sweep",
         "--config",
@@ -293,7 +297,7 @@ fn sweep_of_the_forced_structure_prices_the_entry_burn() {
         "--strategy",
         "rtls",
         "--set",
-        "solver.structure=without_entry_burn,with_entry_burn",
+        "solver.entry_burn_min_s=3,6",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -307,10 +311,10 @@ fn sweep_of_the_forced_structure_prices_the_entry_burn() {
         .map(|l| l.split(',').collect())
         .collect();
     assert_eq!(rows.len(), 2, "{csv}");
-    for (r, want) in rows.iter().zip(["without_entry_burn", "with_entry_burn"]) {
+    for r in &rows {
         assert_eq!(r[col("status")], "optimal", "{csv}");
         assert_eq!(r[col("feasible")], "true", "{csv}");
-        assert_eq!(r[col("structure")], want, "{csv}");
+        assert_eq!(r[col("structure")], "with_entry_burn", "{csv}");
     }
     let p = |r: &[&str]| r[col("propellant_kg")].parse::<f64>().unwrap();
     assert!(p(&rows[1]) > p(&rows[0]) + 1.0, "{csv}");
