@@ -7,7 +7,8 @@
 //! does (multistart included). It writes `DIR/sweep.csv` (one row per value: status,
 //! feasibility, landing mass, propellant, margin, structure, phase durations, node peak loads,
 //! iterations, solve time) and, for numeric values, `DIR/sweep.png|.svg` (propellant required
-//! against the value, infeasible values marked). Use it for the sensitivity of a verdict to one
+//! against the value, with the propellant budget m_MECO − m_dry: a value above it is
+//! infeasible). Use it for the sensitivity of a verdict to one
 //! model assumption: drag scale, Isp, minimum throttle, dry mass, a load limit, the minimum
 //! entry-burn duration.
 
@@ -32,6 +33,8 @@ struct Row {
     peaks: [f64; 4],
     iterations: usize,
     time_s: f64,
+    /// The propellant budget m_MECO − m_dry of this value's configuration, kg.
+    budget_kg: f64,
 }
 
 /// `KEY=V1,V2,..` → (key, values).
@@ -104,6 +107,7 @@ pub fn sweep_cmd(a: &MecoArgs, set: &str, out: Option<&Path>) -> Result<()> {
             ],
             iterations: sol.iterations,
             time_s: sol.time_s,
+            budget_kg: c.vehicle.meco_mass_kg - c.vehicle.dry_mass_kg,
         };
         println!(
             "{key} = {:>10}: {:<10} propellant {:>9.2} kg, margin {:>9.2} kg, {}",
@@ -159,16 +163,17 @@ fn figure(
     rows: &[Row],
     out: &Path,
 ) -> Result<Option<mecomap_maps::RenderedFiles>> {
-    use mecomap_maps::{Axis, LinePlot, Rgb, Series, SeriesColour};
+    use mecomap_maps::{
+        Axis, Dash, LimitLine, LimitShape, LinePlot, LineStyle, Rgb, Series, SeriesColour,
+    };
     let xs: Option<Vec<f64>> = rows.iter().map(|r| r.value.parse::<f64>().ok()).collect();
     let Some(xs) = xs else { return Ok(None) };
-    let pts = |feasible: bool| -> Vec<(f64, f64)> {
-        xs.iter()
-            .zip(rows)
-            .filter(|(_, r)| r.feasible == feasible && r.propellant_kg.is_finite())
-            .map(|(x, r)| (*x, r.propellant_kg))
-            .collect()
-    };
+    let pts: Vec<(f64, f64)> = xs
+        .iter()
+        .zip(rows)
+        .filter(|(_, r)| r.propellant_kg.is_finite())
+        .map(|(x, r)| (*x, r.propellant_kg))
+        .collect();
     let unit = crate::cli::surrogate_cmds::unit_of(key);
     let mut fig = LinePlot::new(
         format!(
@@ -179,15 +184,15 @@ fn figure(
         Axis::new("propellant required", "kg"),
     )
     .with_series(
-        Series::new(pts(true), SeriesColour::Fixed(Rgb(0, 114, 178))).named("feasible optimum"),
+        Series::new(pts, SeriesColour::Fixed(Rgb(0, 114, 178)))
+            .named("propellant required (infeasible values: m0,min − m_dry of the margin problem)"),
     );
-    let infeasible = pts(false);
-    if !infeasible.is_empty() {
-        fig = fig.with_series(
-            Series::new(infeasible, SeriesColour::Fixed(Rgb(213, 94, 0)))
-                .named("infeasible: m0,min − m_dry (shortfall-continued)"),
-        );
-    }
+    let budget: Vec<(f64, f64)> = xs.iter().zip(rows).map(|(x, r)| (*x, r.budget_kg)).collect();
+    fig = fig.with_limit(LimitLine::new(
+        "propellant budget m_MECO − m_dry (above it: infeasible)",
+        LimitShape::Curve(budget),
+        LineStyle::new(Rgb(0, 0, 0), 1.8, Dash::Dashed),
+    ));
     let stem = out.join("sweep");
     Ok(Some(mecomap_maps::render(&fig, &stem)?))
 }

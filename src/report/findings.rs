@@ -648,9 +648,7 @@ fn drl_claims(drl: Option<&StrategyFindings>, out: &mut Vec<Claim>) {
                 let text = format!(
                     "feasible on {:.1} % of the sampled volume; {} of {} samples feasible, {} \
                      proven infeasible, {} failed to converge; the smallest margin is {:+.1} kg \
-                     (at {v:.0} m/s, {g:.1}°, {d:.1} km). Which assumptions would make voids \
-                     (a forced entry burn, the axial-load limit, drag): `mecomap sweep` tables \
-                     in docs/validation.md, \"RTLS void regions\"",
+                     (at {v:.0} m/s, {g:.1}°, {d:.1} km)",
                     100.0 * f.feasible_fraction,
                     f.feasible_samples,
                     f.samples,
@@ -823,7 +821,8 @@ pub fn findings_markdown(
         );
         let _ = writeln!(
             m,
-            "- {} solved samples exceed a load limit by more than {} % (SPEC §3's tolerance) on              the re-propagated trajectory; the largest excess is {:+.3} %",
+            "- {} solved samples exceed a load limit by more than {} % (SPEC §3's tolerance) on \
+             the re-propagated trajectory; the largest excess is {:+.3} %",
             f.samples_over_path_tolerance,
             100.0 * f.path_tol_fraction,
             100.0 * f.max_load_limit_excess
@@ -831,7 +830,9 @@ pub fn findings_markdown(
         if f.max_trim_corridor_excess_deg.is_finite() {
             let _ = writeln!(
                 m,
-                "- trim corridor (re-propagated α against the FQA's α_max(M) in the aerodynamic                  phase): {} samples outside by more than {TRIM_CORRIDOR_TOLERANCE_DEG}°, largest                  α − α_max {:+.3}°",
+                "- trim corridor (re-propagated α against the FQA's α_max(M) in the aerodynamic \
+                 phase): {} samples outside by more than {TRIM_CORRIDOR_TOLERANCE_DEG}°, largest \
+                 α − α_max {:+.3}°",
                 f.samples_outside_trim_corridor, f.max_trim_corridor_excess_deg
             );
         }
