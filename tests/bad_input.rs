@@ -343,8 +343,10 @@ fn files_corrupted_mid_file_are_refused_naming_the_file() {
     std::fs::create_dir_all(&dir).unwrap();
 
     let mut pq = std::fs::read(root.join("results/paper/rtls/solutions.parquet")).unwrap();
-    let mid = pq.len() / 2;
-    pq[mid - 32..mid + 32].fill(0xA5);
+    // the column chunks between a tenth and six tenths of the file: they hold the columns the
+    // fit reads (a reader decodes only the columns it is asked for); the footer stays intact
+    let n = pq.len();
+    pq[n / 10..6 * n / 10].fill(0xA5);
     let pq_path = dir.join("solutions.parquet");
     std::fs::write(&pq_path, &pq).unwrap();
     let model = dir.join("model.json");

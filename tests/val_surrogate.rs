@@ -650,7 +650,7 @@ fn val_surrogate_json_without_input_scales_loads_isotropic() {
             .join(study)
             .join("surrogate.json");
         let text = strip_input_scales(&std::fs::read_to_string(&src).unwrap());
-        assert!(!text.contains("input_scales"), "{}", src.display());
+        assert!(!text.contains("\"input_scales\""), "{}", src.display());
         let path = dir.join(format!("{study}.json"));
         std::fs::write(&path, &text).unwrap();
         let s = Surrogate::load(&path).unwrap();

@@ -187,7 +187,11 @@ fn figure(
         Series::new(pts, SeriesColour::Fixed(Rgb(0, 114, 178)))
             .named("propellant required (infeasible values: m0,min − m_dry of the margin problem)"),
     );
-    let budget: Vec<(f64, f64)> = xs.iter().zip(rows).map(|(x, r)| (*x, r.budget_kg)).collect();
+    let budget: Vec<(f64, f64)> = xs
+        .iter()
+        .zip(rows)
+        .map(|(x, r)| (*x, r.budget_kg))
+        .collect();
     fig = fig.with_limit(LimitLine::new(
         "propellant budget m_MECO − m_dry (above it: infeasible)",
         LimitShape::Curve(budget),
