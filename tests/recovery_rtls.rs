@@ -120,7 +120,7 @@ fn nominal_rtls_solves_to_a_feasible_optimum_on_the_pad() {
     // (2 ω_E |v| ≈ 0.25 m/s² westward, a few m/s over the burn): Δv at least the reversal
     // within 5 %; and mostly along the track: the rest of the burn's Δv reshapes the vertical
     // velocity of the climb (measured on the optimum inside the trim corridor: Δv 749.1 m/s for
-    // a 648.6 m/s reversal, +15.5 %, against +6 % without the corridor), bounded here by
+    // a 648.6 m/s reversal, +15.5 %), bounded here by
     // +25 %
     let reversal = along(&v0) - along(&v1);
     assert!(
