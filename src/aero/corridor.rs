@@ -126,33 +126,12 @@ impl TrimCorridor {
         let a = t.numeric_column("alpha_deg")?;
         let d = t.numeric_column("delta_trim_deg")?;
         let flags = t.bool_column("trimmable")?;
-        let mach = csvio::unique_sorted(&m);
-        let alpha = csvio::unique_sorted(&a);
-        let na = alpha.len();
-        if m.len() != mach.len() * na {
-            return Err(AeroError::Csv {
-                path: t.path().to_path_buf(),
-                line: 1,
-                message: format!(
-                    "{} rows do not form the complete {}×{na} Mach × α grid",
-                    m.len(),
-                    mach.len()
-                ),
-            });
-        }
-        let mut delta = vec![f64::NAN; m.len()];
-        let mut trimmable = vec![false; m.len()];
-        for r in 0..m.len() {
-            let k = csvio::position(&mach, m[r]) * na + csvio::position(&alpha, a[r]);
+        let (mach, alpha, slots) = csvio::grid_slots(&t, &m, &a)?;
+        let mut delta = vec![f64::NAN; slots.len()];
+        let mut trimmable = vec![false; slots.len()];
+        for (r, &k) in slots.iter().enumerate() {
             delta[k] = d[r];
             trimmable[k] = flags[r];
-        }
-        if delta.iter().any(|v| v.is_nan()) {
-            return Err(AeroError::Csv {
-                path: t.path().to_path_buf(),
-                line: 1,
-                message: "duplicate Mach × α grid node".into(),
-            });
         }
         Self::from_nodes(&mach, &alpha, &delta, &trimmable, max_deflection_deg).map_err(|e| {
             AeroError::Csv {

@@ -142,6 +142,44 @@ impl CsvTable {
     }
 }
 
+/// The complete Mach × α grid of the columns `m` and `a` of `t`: the sorted axes and, per row,
+/// its slot `i_mach · alpha.len() + i_alpha`. Rows that do not form the complete grid, or a node
+/// listed twice, are an error naming the file and the line.
+pub(crate) fn grid_slots(
+    t: &CsvTable,
+    m: &[f64],
+    a: &[f64],
+) -> Result<(Vec<f64>, Vec<f64>, Vec<usize>)> {
+    let mach = unique_sorted(m);
+    let alpha = unique_sorted(a);
+    let csv_err = |line: usize, message: String| AeroError::Csv {
+        path: t.path().to_path_buf(),
+        line,
+        message,
+    };
+    if m.len() != mach.len() * alpha.len() {
+        return Err(csv_err(
+            1,
+            format!(
+                "{} rows do not form the complete {}×{} Mach × α grid",
+                m.len(),
+                mach.len(),
+                alpha.len()
+            ),
+        ));
+    }
+    let mut seen = vec![false; m.len()];
+    let mut slots = Vec::with_capacity(m.len());
+    for r in 0..m.len() {
+        let k = position(&mach, m[r]) * alpha.len() + position(&alpha, a[r]);
+        if std::mem::replace(&mut seen[k], true) {
+            return Err(csv_err(r + 2, "duplicate grid node".into()));
+        }
+        slots.push(k);
+    }
+    Ok((mach, alpha, slots))
+}
+
 /// Sorted distinct values (exact comparison: tables list their nodes verbatim).
 pub(crate) fn unique_sorted(values: &[f64]) -> Vec<f64> {
     let mut v = values.to_vec();

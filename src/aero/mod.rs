@@ -193,46 +193,50 @@ impl TrimCorridor {
     }
 }
 
-/// The trim corridor of a configuration, from the same database as [`trimmed_model_for`]:
-/// the configured trimmed table (which must then carry `delta_trim_deg` and `trimmable`; fin
-/// limit [`FqaSettings::max_deflection_deg`], 15°), the built-in model's, or the
-/// configured geometry's FQA computed in memory.
+/// The trim corridor of a configuration, from the same database as [`trimmed_model_for`]
+/// ([`aero_models_for`]).
 pub fn trim_corridor_for(cfg: &crate::config::Config) -> Result<TrimCorridor> {
-    let (geometry, settings) = fqa_maps::geometry_from_config(cfg);
-    let table = &cfg.vehicle.aero.trimmed_table;
-    if !table.is_empty() {
-        return TrimCorridor::from_csv(table, settings.max_deflection_deg);
-    }
-    if geometry == AeroGeometry::default() && settings == FqaSettings::default() {
-        TrimCorridor::built_in()
-    } else {
-        let model = ComponentBuildUp::new(geometry)?;
-        let grid = AeroGrid::default();
-        TrimCorridor::from_fqa(&flying_qualities(
-            &model,
-            &settings,
-            &grid.mach,
-            &grid.alpha_deg,
-        )?)
-    }
+    Ok(aero_models_for(cfg, true)?
+        .1
+        .expect("aero_models_for builds the corridor when asked"))
 }
 
-/// The trimmed aerodynamic model of a configuration: the trimmed table named by
-/// `[vehicle.aero] trimmed_table` (CSV with `mach, alpha_deg, cl, cd`), or, when that is empty,
-/// the built-in model ([`TrimmedAero::built_in`]: the default database computed in memory), or,
-/// for a configured geometry, its trimmed table computed in memory.
+/// The trimmed aerodynamic model of a configuration ([`aero_models_for`] without the corridor).
 pub fn trimmed_model_for(cfg: &crate::config::Config) -> Result<TrimmedAero> {
+    Ok(aero_models_for(cfg, false)?.0)
+}
+
+/// The trimmed aerodynamic model of a configuration and, with `corridor`, its trim corridor,
+/// both from one database:
+/// - the trimmed table named by `[vehicle.aero] trimmed_table` (CSV with `mach, alpha_deg, cl,
+///   cd`; for the corridor also `delta_trim_deg` and `trimmable`, fin limit
+///   [`FqaSettings::max_deflection_deg`], 15°);
+/// - when that is empty, the built-in model ([`TrimmedAero::built_in`]: the default database
+///   computed in memory once per process);
+/// - for a configured geometry, its flying-qualities analysis computed in memory, once for both.
+pub fn aero_models_for(
+    cfg: &crate::config::Config,
+    corridor: bool,
+) -> Result<(TrimmedAero, Option<TrimCorridor>)> {
+    let (geometry, settings) = fqa_maps::geometry_from_config(cfg);
     let table = &cfg.vehicle.aero.trimmed_table;
     if !table.is_empty() {
-        return TrimmedAero::from_csv(table);
+        let aero = TrimmedAero::from_csv(table)?;
+        let c = corridor
+            .then(|| TrimCorridor::from_csv(table, settings.max_deflection_deg))
+            .transpose()?;
+        return Ok((aero, c));
     }
-    let (geometry, settings) = fqa_maps::geometry_from_config(cfg);
     if geometry == AeroGeometry::default() && settings == FqaSettings::default() {
-        TrimmedAero::built_in()
-    } else {
-        let model = ComponentBuildUp::new(geometry)?;
-        let grid = AeroGrid::default();
-        let fqa = flying_qualities(&model, &settings, &grid.mach, &grid.alpha_deg)?;
-        TrimmedAero::from_table(&fqa.trimmed_table()?)
+        let aero = TrimmedAero::built_in()?;
+        return Ok((aero, corridor.then(TrimCorridor::built_in).transpose()?));
     }
+    let model = ComponentBuildUp::new(geometry)?;
+    let grid = AeroGrid::default();
+    let fqa = flying_qualities(&model, &settings, &grid.mach, &grid.alpha_deg)?;
+    let aero = TrimmedAero::from_table(&fqa.trimmed_table()?)?;
+    Ok((
+        aero,
+        corridor.then(|| TrimCorridor::from_fqa(&fqa)).transpose()?,
+    ))
 }

@@ -105,36 +105,19 @@ impl TrimmedTable {
         let a = t.numeric_column("alpha_deg")?;
         let cl_col = t.numeric_column("cl")?;
         let cd_col = t.numeric_column("cd")?;
-        let mach = csvio::unique_sorted(&m);
-        let alpha = csvio::unique_sorted(&a);
-        let n = mach.len() * alpha.len();
-        let csv_err = |line: usize, message: String| AeroError::Csv {
-            path: t.path().to_path_buf(),
-            line,
-            message,
-        };
-        if m.len() != n {
-            return Err(csv_err(
-                1,
-                format!(
-                    "{} rows do not form the complete {}×{} Mach × α grid",
-                    m.len(),
-                    mach.len(),
-                    alpha.len()
-                ),
-            ));
-        }
+        let (mach, alpha, slots) = csvio::grid_slots(&t, &m, &a)?;
+        let n = slots.len();
         let mut cl = vec![f64::NAN; n];
         let mut cd = vec![f64::NAN; n];
-        for r in 0..m.len() {
-            let k = csvio::position(&mach, m[r]) * alpha.len() + csvio::position(&alpha, a[r]);
-            if !cl[k].is_nan() {
-                return Err(csv_err(r + 2, "duplicate grid node".into()));
-            }
+        for (r, &k) in slots.iter().enumerate() {
             cl[k] = cl_col[r];
             cd[k] = cd_col[r];
         }
-        Self::new(mach, alpha, cl, cd).map_err(|e| csv_err(1, e.to_string()))
+        Self::new(mach, alpha, cl, cd).map_err(|e| AeroError::Csv {
+            path: t.path().to_path_buf(),
+            line: 1,
+            message: e.to_string(),
+        })
     }
 
     /// Writes `mach,alpha_deg,cl,cd`.

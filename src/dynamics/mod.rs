@@ -115,13 +115,12 @@ impl RecoveryDynamics {
     /// ([`crate::aero::trimmed_model_for`]: the configured trimmed table, else the built-in
     /// model or the configured geometry's table computed in memory) and, when
     /// `[constraints] trim_corridor` and the aerodynamics are on, the trim corridor of the same
-    /// database ([`crate::aero::trim_corridor_for`]).
+    /// database ([`crate::aero::aero_models_for`]).
     pub fn from_config(cfg: &Config) -> crate::aero::Result<Self> {
-        let model = crate::aero::trimmed_model_for(cfg)?;
+        let with_corridor = cfg.constraints.trim_corridor && cfg.vehicle.aero.enabled;
+        let (model, corridor) = crate::aero::aero_models_for(cfg, with_corridor)?;
         let mut d = Self::new(cfg, Some(Arc::new(model)));
-        if cfg.constraints.trim_corridor && cfg.vehicle.aero.enabled {
-            d.trim_corridor = Some(Arc::new(crate::aero::trim_corridor_for(cfg)?));
-        }
+        d.trim_corridor = corridor.map(Arc::new);
         Ok(d)
     }
 

@@ -198,12 +198,30 @@ fn landing_throttle(dynm: &RecoveryDynamics, x: &[f64], max_axial_load_g: f64) -
     tau.clamp(p.throttle_min, p.throttle_max)
 }
 
+/// The glide angle of attack of the guess, degrees: [`GuidanceSettings::glide_aoa_deg`], held
+/// [`GLIDE_CORRIDOR_MARGIN_DEG`] below the smallest edge of the trim corridor the dynamics
+/// carry, so that the guess starts inside the corridor the coast bounds.
+fn glide_aoa_deg(dynm: &RecoveryDynamics, s: &GuidanceSettings) -> f64 {
+    match &dynm.trim_corridor {
+        Some(c) if s.glide_aoa_deg > 0.0 => s
+            .glide_aoa_deg
+            .min(c.min_alpha_max_deg() - GLIDE_CORRIDOR_MARGIN_DEG)
+            .max(0.0),
+        _ => s.glide_aoa_deg,
+    }
+}
+
+/// How far below the trim corridor's smallest edge the guess glides, degrees (the 0.5° the
+/// RTLS options keep below the α limit).
+const GLIDE_CORRIDOR_MARGIN_DEG: f64 = 0.5;
+
 /// The guidance controls (body axis, throttle) of phase `k` (0..4) at state `x`.
 fn controls(dynm: &RecoveryDynamics, k: usize, x: &[f64], s: &GuidanceSettings) -> ([f64; 3], f64) {
     let nx_max_g = s.max_axial_load_g;
-    let glide = k == 2 && s.glide_aoa_deg > 0.0 && altitude(dynm, x) > s.glide_end_altitude_m;
+    let glide_deg = glide_aoa_deg(dynm, s);
+    let glide = k == 2 && glide_deg > 0.0 && altitude(dynm, x) > s.glide_end_altitude_m;
     let u = if glide {
-        lift_up_axis(dynm, x, s.glide_aoa_deg.to_radians())
+        lift_up_axis(dynm, x, glide_deg.to_radians())
     } else {
         retrograde(x)
     };

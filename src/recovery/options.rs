@@ -194,19 +194,6 @@ fn structures_of(s: &crate::config::SolverConfig) -> Vec<Structure> {
     }
 }
 
-/// The largest α the RTLS first guess may glide at: the α limit, or the trim corridor's
-/// smallest α_max when the corridor is imposed and tighter ([`crate::aero::trim_corridor_for`];
-/// a corridor that cannot be built fails later, with its error, where the dynamics are built).
-fn glide_limit_deg(cfg: &Config) -> f64 {
-    let limit = cfg.constraints.max_aoa_rtls_deg;
-    if !(cfg.constraints.trim_corridor && cfg.vehicle.aero.enabled) {
-        return limit;
-    }
-    crate::aero::trim_corridor_for(cfg)
-        .map(|c| c.min_alpha_max_deg().min(limit))
-        .unwrap_or(limit)
-}
-
 impl RecoveryOptions {
     /// The RTLS options: [`RecoveryOptions::from_config`] with the changes that the RTLS
     /// problem needs (measured on the nominal case, 1700 m/s, 70°, 35 km):
@@ -218,7 +205,8 @@ impl RecoveryOptions {
     /// - `duration_scale_s = 300`: one scale for every duration, so the aerodynamic coast
     ///   (whose optimal length is about twice the guessed one) can move in few iterations;
     /// - the first guess glides through the aerodynamic coast at α = α_max − 0.5° with the
-    ///   lift up (α_max the α limit, or the trim corridor's smallest edge when tighter) ([`GuidanceSettings::glide_aoa_deg`]), as the optimum does (it roughly
+    ///   lift up ([`GuidanceSettings::glide_aoa_deg`]; the guess holds it 0.5° below the trim
+    ///   corridor's smallest edge when the dynamics carry a tighter corridor), as the optimum does (it roughly
     ///   doubles the coast and nearly removes the entry burn), instead of falling base-first;
     /// - the first guess hands the attitude over from the base-first ballistic arc to the free
     ///   attitude (the entry burn, which vanishes) at the DRL entry burn's 60 km. The attitude
@@ -239,7 +227,7 @@ impl RecoveryOptions {
             guess_barrier_small: false,
             ..Self::from_config(cfg)
         };
-        o.guidance.glide_aoa_deg = (glide_limit_deg(cfg) - 0.5).max(0.0);
+        o.guidance.glide_aoa_deg = (cfg.constraints.max_aoa_rtls_deg - 0.5).max(0.0);
         o
     }
 
