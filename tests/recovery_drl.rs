@@ -1,14 +1,14 @@
 //! The nominal downrange-landing case (seed 001 Tables 2–3: 1900 m/s, FPA 50°, MECO at 85 km)
 //! solved end to end: optimal, touchdown on the ground within 0.1 m (SPEC §3 tolerance), path
-//! constraints met at the nodes within 0.1 % of their limits and on the re-propagated
-//! trajectory within 1 % (issue #5), and a physically sensible landing
+//! constraints met at the nodes and on the re-propagated trajectory within 0.1 % of their
+//! limits (SPEC §3), and a physically sensible landing
 //! mass (the seed's DRL propellant figures are a few hundred kg of the 1050 kg budget, so m_f
 //! lies between the dry mass 950 kg and the MECO mass 2000 kg).
 
 use mecomap::config::{Config, Strategy};
 use mecomap::meco::MecoInputs;
 use mecomap::nlp::Status;
-use mecomap::recovery::solve_drl;
+use mecomap::recovery::{solve_drl, RecoverySolution};
 
 /// In the default suite (one NLP from the guidance law and a refinement pass: a few seconds in
 /// release). The landing mass is the one of `results/paper/nominal.json`, the nominal solves
@@ -97,10 +97,16 @@ fn wrong_strategy_is_an_error_not_a_panic() {
     assert!(solve_drl(&cfg, &bad).is_err());
 }
 
-/// Issue #5: every path constraint holds on the re-propagated trajectory within 1 %
-/// (Dormand–Prince per segment under the interpolated control, loads sampled every 0.1 s; the
-/// mesh refinement of `recovery::refine` splits the segments where they did not).
+/// SPEC §3 (issue #18): every path constraint holds on the re-propagated trajectory within
+/// 0.1 % (Dormand–Prince per segment under the interpolated control, loads sampled every
+/// 0.1 s; the mesh refinement of `recovery::refine` splits the segments where they did not).
 pub fn assert_loads_hold_when_repropagated(sol: &mecomap::recovery::RecoverySolution) {
+    let v = repropagated_violation(sol);
+    assert!(v <= 1e-3, "re-propagated violation {:+.3} %", 100.0 * v);
+}
+
+/// The largest load excess `peak/limit − 1` of `sol` on its re-propagated trajectory.
+pub fn repropagated_violation(sol: &mecomap::recovery::RecoverySolution) -> f64 {
     let ver = mecomap::verify::verify_solution(
         &sol.phases,
         sol.solution.as_ref().expect("a solution"),
@@ -112,19 +118,71 @@ pub fn assert_loads_hold_when_repropagated(sol: &mecomap::recovery::RecoverySolu
         ver.violations, ver.max_defects
     );
     assert!(ver.complete(), "{:?}", ver.failures);
+    ver.max_violation_fraction
+}
+
+/// The solve of a DRL condition of the paper domain.
+fn solve_drl_at(velocity_m_s: f64, fpa_deg: f64, altitude_km: f64) -> RecoverySolution {
+    let inputs = MecoInputs {
+        strategy: Strategy::Drl,
+        velocity_m_s,
+        fpa_deg,
+        third: altitude_km,
+    };
+    let sol = solve_drl(&Config::default(), &inputs).expect("valid input");
+    for a in &sol.attempts {
+        eprintln!(
+            "{:?} {} m_f {:.3} kg, {} it: {}",
+            a.status, a.feasible, a.landing_mass_kg, a.iterations, a.message
+        );
+    }
+    assert_eq!(sol.status, Status::Optimal, "{}", sol.message);
+    assert!(sol.feasible, "{}", sol.message);
+    sol
+}
+
+/// Issue #18, loads between the path points: at DRL 1790.3 m/s, 36.0°, 94.6 km (a paper
+/// sample) α ≤ 5° is active through the high-q part of the coast, where α falls by 2° within
+/// a segment. Bounded at the segment quarters, its interpolant bulged 3.9 % over the limit
+/// between them, and three refinement passes left 0.5 % (1.0 % after the tightened phase);
+/// at the eighths (`RecoveryOptions::interior_path_fractions`) one pass brings it within
+/// SPEC's 0.1 %.
+#[test]
+fn drl_alpha_holds_between_the_path_points() {
+    let sol = solve_drl_at(1790.3074361730237, 36.0248490262084, 94.59711879652576);
+    assert_loads_hold_when_repropagated(&sol);
+}
+
+/// Issue #18, the tightened final phase is re-propagated: at DRL 1619.7 m/s, 25.7°, 81.1 km
+/// (a paper sample) the first optimum is within 0.1 % between the path points, and the
+/// hundredfold tighter solve gains 0.03 kg by moving a bulge of α between two path points to
+/// 1.0 % over the limit. That point is not kept; its gain is still reported.
+#[test]
+fn a_tightened_point_over_a_limit_between_the_path_points_is_not_kept() {
+    let sol = solve_drl_at(1619.737138695079, 25.673634352055817, 81.11610877162035);
+    assert_loads_hold_when_repropagated(&sol);
+    let last = sol.attempts.last().expect("attempts");
     assert!(
-        ver.max_violation_fraction <= 0.01,
-        "re-propagated violation {:+.2} %",
-        100.0 * ver.max_violation_fraction
+        last.message.starts_with("tightened final phase"),
+        "{}",
+        last.message
+    );
+    assert!(last.message.contains("not kept"), "{}", last.message);
+    assert!(last.landing_mass_kg > sol.landing_mass_kg);
+    assert!(
+        sol.tightening_gain_kg.is_finite() && sol.tightening_gain_kg.abs() < 0.1,
+        "gain {} kg",
+        sol.tightening_gain_kg
     );
 }
 
-/// DRL 1669.9 m/s, 50.3°, 84.2 km (`results/paper` sample 8): the interior point from the
-/// guidance law cycles at its iteration limit next to the optimum (the placement of the short
-/// entry burn is weakly determined); re-centred from its last iterate at a larger barrier it
-/// converges (`RecoveryOptions::recentre_after_iteration_limit`). Without the re-centring
-/// the point ends `unknown`, and the study's multistart found a local optimum 40 kg lighter
-/// (1664.91 kg); the code before the single-NLP pipeline found 1705.63 kg.
+/// DRL 1669.9 m/s, 50.3°, 84.2 km (`results/paper` sample 8), with the path rows at the
+/// segment quarters: the interior point from the guidance law cycles at its iteration limit
+/// next to the optimum (the placement of the short entry burn is weakly determined);
+/// re-centred from its last iterate at a larger barrier it converges
+/// (`RecoveryOptions::recentre_after_iteration_limit`). Without the re-centring the point
+/// ends `unknown`, and the study's multistart found a local optimum 40 kg lighter
+/// (1664.91 kg). (With the default eighths the first solve converges to 1704.4 kg.)
 #[test]
 fn stalled_interior_point_is_recentred_to_the_optimum() {
     let cfg = Config::default();
@@ -134,7 +192,12 @@ fn stalled_interior_point_is_recentred_to_the_optimum() {
         fpa_deg: 50.264785056642495,
         third: 84.17108184174323,
     };
-    let sol = solve_drl(&cfg, &inputs).expect("valid input");
+    let dynm = std::sync::Arc::new(
+        mecomap::dynamics::RecoveryDynamics::from_config(&cfg).expect("dynamics"),
+    );
+    let mut opts = mecomap::recovery::DrlOptions::from_config(&cfg);
+    opts.interior_path_fractions = vec![0.25, 0.75];
+    let sol = mecomap::recovery::solve_drl_with(&cfg, &inputs, &dynm, &opts).expect("valid input");
     eprintln!(
         "m_f = {:.2} kg, {} iterations, attempts {:#?}",
         sol.landing_mass_kg, sol.iterations, sol.attempts

@@ -1,7 +1,7 @@
 //! The nominal return-to-launch-site case (seed 001 Tables 2–3: 1700 m/s, FPA 70°, 35 km
 //! downrange to the pad, MECO at 85 km) solved end to end: optimal, feasible, on the ground
 //! within 0.1 m and on the pad within 1 m (SPEC §3 tolerances), every load limit met on the
-//! re-propagated trajectory within 1 % (issue #5) and α inside the trim corridor within 0.1°
+//! re-propagated trajectory within 0.1 % (SPEC §3) and α inside the trim corridor within 0.1°
 //! (issue #18), with a boost-back that reverses
 //! the horizontal velocity, and a physically sensible landing mass (between the dry mass
 //! 950 kg and the MECO mass 2000 kg; RTLS costs more propellant than DRL, seed 001 Fig. 10).

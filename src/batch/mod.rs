@@ -173,6 +173,11 @@ pub trait BatchRecord: Serialize + DeserializeOwned + Clone + Send + Sync {
     fn better_than(&self, other: &Self) -> bool {
         self.is_success() && !other.is_success()
     }
+    /// Whether a successful warm-started record needs no cold solve to compare with
+    /// ([`SampleSolver::solve_from_parent`]). Default: [`Self::is_success`].
+    fn is_settled(&self) -> bool {
+        self.is_success()
+    }
     /// The figure of merit [`Self::better_than`] compares, for the polishing report (larger is
     /// better; `None` when the record has none, e.g. a failure). Default: none.
     fn score(&self) -> Option<f64> {
@@ -199,8 +204,8 @@ pub trait SampleSolver: Sync {
     ) -> Self::Record;
     /// Solve `sample` from the record of its parent in the design's warm-start tree
     /// ([`WarmTree`]) when the parent succeeded, and cold ([`Self::solve`] without a warm
-    /// start) when there is none or that solve does not succeed; the cold result is kept
-    /// unless the warm one is [`BatchRecord::better_than`] it.
+    /// start) when there is none or that solve is not [`BatchRecord::is_settled`]; the cold
+    /// result is kept unless the warm one is [`BatchRecord::better_than`] it.
     fn solve_from_parent(
         &self,
         sample: &Sample,
@@ -209,7 +214,7 @@ pub trait SampleSolver: Sync {
     ) -> Self::Record {
         if let Some(p) = parent.filter(|p| p.is_success()) {
             let warm = self.solve(sample, Some(p), deadline);
-            if warm.is_success() {
+            if warm.is_settled() {
                 return warm;
             }
             let cold = self.solve(sample, None, deadline);
@@ -400,4 +405,100 @@ pub type Result<T> = std::result::Result<T, BatchError>;
 pub(crate) fn io_err(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> BatchError {
     let path = path.to_path_buf();
     move |source| BatchError::Io { path, source }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde::Deserialize;
+
+    /// A record with a score that may be a success without being settled.
+    #[derive(Clone, Debug, Serialize, Deserialize)]
+    struct Rec {
+        id: usize,
+        score: Option<f64>,
+        settled: bool,
+        warm: bool,
+    }
+
+    impl BatchRecord for Rec {
+        fn id(&self) -> usize {
+            self.id
+        }
+        fn failed(id: usize, _status: &str, _reason: &str) -> Self {
+            Self {
+                id,
+                score: None,
+                settled: false,
+                warm: false,
+            }
+        }
+        fn is_success(&self) -> bool {
+            self.score.is_some()
+        }
+        fn is_settled(&self) -> bool {
+            self.is_success() && self.settled
+        }
+        fn status(&self) -> &str {
+            "solved"
+        }
+        fn csv_header() -> String {
+            "id".into()
+        }
+        fn csv_row(&self) -> String {
+            self.id.to_string()
+        }
+        fn better_than(&self, other: &Self) -> bool {
+            (self.settled, self.score) > (other.settled, other.score)
+        }
+    }
+
+    /// The warm solve succeeds with `warm_settled`; the cold one is settled.
+    struct Solver {
+        warm_settled: bool,
+    }
+
+    impl SampleSolver for Solver {
+        type Record = Rec;
+        fn solve(&self, sample: &Sample, warm: Option<&Rec>, _: std::time::Instant) -> Rec {
+            Rec {
+                id: sample.id,
+                score: Some(if warm.is_some() { 2.0 } else { 1.0 }),
+                settled: warm.is_none() || self.warm_settled,
+                warm: warm.is_some(),
+            }
+        }
+    }
+
+    /// A warm success that is not settled (e.g. loads over the path tolerance between the
+    /// nodes) is compared with a cold solve, and the better kept; a settled one stands alone.
+    #[test]
+    fn an_unsettled_warm_success_is_compared_with_a_cold_solve() {
+        let sample = Sample {
+            id: 3,
+            kind: mecomap_sampling::PointKind::Lhs,
+            parts: vec![0],
+            velocity_m_s: 1.0,
+            fpa_deg: 1.0,
+            third: 1.0,
+        };
+        let parent = Rec {
+            id: 0,
+            score: Some(1.0),
+            settled: true,
+            warm: false,
+        };
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+        let kept = Solver {
+            warm_settled: false,
+        }
+        .solve_from_parent(&sample, Some(&parent), deadline);
+        assert!(
+            !kept.warm,
+            "the settled cold solve ranks above the unsettled warm one"
+        );
+        let kept =
+            Solver { warm_settled: true }.solve_from_parent(&sample, Some(&parent), deadline);
+        assert!(kept.warm);
+    }
 }

@@ -76,13 +76,25 @@ pub struct RecoveryOptions {
     /// DRL only: impose the load limits in the ballistic arc too (seed 001 Table 1 does not;
     /// default false). The RTLS ballistic arc always carries them (Table 1).
     pub loads_in_ballistic_arc: bool,
-    /// Bound the path constraints also at the quarters of every segment, on the interpolants
+    /// Bound the path constraints also at interior points of every segment
+    /// ([`Self::interior_path_fractions`]), on the interpolants
     /// ([`crate::ocp::Phase::path_interior_fractions`]): the load peaks fall between the
     /// collocation points otherwise (DRL nominal: n_x 7.75 g re-propagated against 7.5 g at
     /// the nodes). Default true.
     pub interior_path_points: bool,
     /// Include the angle-of-attack row in the interior points (default true).
     pub interior_path_aoa: bool,
+    /// The fractions θ of every segment at which the interior path points are bounded
+    /// ([`crate::ocp::Phase::path_interior_fractions`]). [`Self::from_config`] (the DRL
+    /// problem): the eighths 1/8, 2/8, 3/8, 5/8, 6/8, 7/8. Where DRL's α ≤ 5° is active
+    /// through the high-q part of the aerodynamic coast, α falls by up to 2.3° within a
+    /// segment, and between two bounded points h/4 apart its interpolant bulged up to 3.9 %
+    /// over the limit on the re-propagated trajectory (paper DRL sample 1790.3 m/s, 36.0°,
+    /// 94.6 km); the mesh refinement's three passes then left 4 of the 24 worst paper DRL
+    /// samples over SPEC's 0.1 % against none at the eighths, and `mecomap bench drl --jobs 1`
+    /// went from 485 to 300 iterations (median), 85.5 to 82.3 s in all, the refinement
+    /// passes no longer needed. [`Self::rtls_from_config`]: the quarters 1/4, 3/4.
+    pub interior_path_fractions: Vec<f64>,
     /// Start the interior-point method from the guidance-law guess with its warm-start
     /// settings (μ₀ = 1e-4, bound pushes 1e-5, [`SqpSettings::warm_start`]) instead of the
     /// cold ones (μ₀ = 0.1, pushes 1e-2); when no structure then ends feasible nor with a
@@ -172,6 +184,7 @@ impl RecoveryOptions {
             loads_in_ballistic_arc: false,
             interior_path_points: true,
             interior_path_aoa: true,
+            interior_path_fractions: vec![0.125, 0.25, 0.375, 0.625, 0.75, 0.875],
             guess_barrier_small: true,
             aero_coast_segments: (cfg.solver.aero_coast_segments as usize).max(2),
             mesh_refinements: cfg.solver.mesh_refinements as usize,
@@ -219,12 +232,19 @@ impl RecoveryOptions {
     ///   (`study::solve::multistart_ranges`);
     /// - the interior-point method starts cold from the guidance law (μ₀ = 0.1;
     ///   `guess_barrier_small = false`): the guess is farther from the optimum than the DRL
-    ///   one.
+    ///   one;
+    /// - the interior path points at the segment quarters (θ = 1/4, 3/4) instead of the
+    ///   eighths: the RTLS α rows (the trim corridor, α ≤ 15°) carry the 0.1° margin, which
+    ///   takes up the bulges between the points (the paper study's re-propagated loads are
+    ///   within 0.093 % of every limit, α within 0.012° of the corridor's edge), and the
+    ///   eighths cost 2.4× the wall time (`mecomap bench rtls --jobs 1`: median 3.79 → 8.94 s,
+    ///   total 51.7 → 126.4 s).
     pub fn rtls_from_config(cfg: &Config) -> Self {
         let mut o = Self {
             aoa_margin_deg: 0.1,
             duration_scale_s: 300.0,
             guess_barrier_small: false,
+            interior_path_fractions: vec![0.25, 0.75],
             ..Self::from_config(cfg)
         };
         o.guidance.glide_aoa_deg = (cfg.constraints.max_aoa_rtls_deg - 0.5).max(0.0);

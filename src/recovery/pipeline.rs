@@ -78,12 +78,14 @@ pub(crate) fn solve_structures(
     // the feasible optimum solved once more at a hundredfold tighter KKT tolerance
     // ([`super::tighten`]): the landing mass the first stop left on the table, reported
     let (prob, sol, a) = if a.feasible {
-        let t = super::tighten::tighten(cfg, dynm, opts, (prob, sol, a));
+        let t = super::tighten::tighten(cfg, dynm, opts, (prob, sol, a), excess);
         if let Some(at) = t.attempt {
             iterations += at.iterations;
             out.attempts.push(at);
         }
         out.tightening_gain_kg = t.gain_kg;
+        out.verify_time_s += t.verify_time_s;
+        excess = t.violation;
         t.kept
     } else {
         (prob, sol, a)

@@ -1,5 +1,6 @@
 //! The assembly of a transcribable recovery problem from its phases: the MECO state fixed, the
-//! state scaling, the path rows (at the collocation points and the segment quarters), the
+//! state scaling, the path rows (at the collocation points and interior points of every
+//! segment), the
 //! touchdown event and the objective −m_f.
 //!
 //! Touchdown (SPEC §3), on the last phase's final r, v and u:
@@ -216,7 +217,7 @@ pub(crate) fn assemble(
         }
         let (lo, hi, sc) = rp.path_bounds();
         if !lo.is_empty() && opts.interior_path_points {
-            bound_segment_quarters(&mut ph, rp, opts.interior_path_aoa);
+            bound_segment_interior(&mut ph, rp, opts);
         }
         ph.path_lower = lo;
         ph.path_upper = hi;
@@ -310,17 +311,21 @@ fn boundary_rows(phases: &[RecoveryPhase], k: usize) -> (Vec<bool>, Vec<bool>) {
     (first, last)
 }
 
-/// Bounds the load rows of `rp` (and its angle-of-attack row when `aoa`) also at the quarters
-/// of every segment of `ph`, on the interpolants: load peaks fall between the collocation
-/// points, and seed 001's limits must hold on the flown trajectory.
-fn bound_segment_quarters(ph: &mut crate::ocp::Phase, rp: &RecoveryPhase, aoa: bool) {
-    ph.path_interior_fractions = vec![0.25, 0.75];
+/// Bounds the load rows of `rp` (and its angle-of-attack rows when
+/// [`RecoveryOptions::interior_path_aoa`]) also at the fractions
+/// [`RecoveryOptions::interior_path_fractions`] of every segment of `ph`, on the
+/// interpolants: load peaks fall between the collocation points, and seed 001's limits must
+/// hold on the flown trajectory.
+fn bound_segment_interior(ph: &mut crate::ocp::Phase, rp: &RecoveryPhase, opts: &RecoveryOptions) {
+    ph.path_interior_fractions = opts.interior_path_fractions.clone();
     ph.path_interior_rows = rp
         .rows()
         .iter()
         .map(|r| match r {
             super::phase::PathRow::UnitAttitude => false,
-            super::phase::PathRow::CosAoa | super::phase::PathRow::TrimCorridor => aoa,
+            super::phase::PathRow::CosAoa | super::phase::PathRow::TrimCorridor => {
+                opts.interior_path_aoa
+            }
             _ => true,
         })
         .collect();

@@ -164,6 +164,19 @@ pub fn guess_on_meshes(sol: &OcpSolution, meshes: &[Vec<f64>]) -> OcpGuess {
     }
 }
 
+/// The re-propagation of `sol` ([`verify_solution`] with the default settings) when every
+/// segment reached its end, and its wall time, s.
+pub(crate) fn repropagated(
+    prob: &RecoveryProblem,
+    sol: &OcpSolution,
+) -> (Option<Verification>, f64) {
+    let t0 = std::time::Instant::now();
+    let v = verify_solution(&prob.phases, sol, &Default::default())
+        .ok()
+        .filter(Verification::complete);
+    (v, t0.elapsed().as_secs_f64())
+}
+
 /// The outcome of [`refine`].
 pub(crate) struct Refined {
     /// The kept problem, solution and assessment.
@@ -188,11 +201,8 @@ pub(crate) fn refine(
     let tol = opts.refine_violation_fraction;
     let mut verify_time_s = 0.0;
     let mut violation = |prob: &RecoveryProblem, sol: &OcpSolution| {
-        let t0 = std::time::Instant::now();
-        let v = verify_solution(&prob.phases, sol, &Default::default())
-            .ok()
-            .filter(Verification::complete);
-        verify_time_s += t0.elapsed().as_secs_f64();
+        let (v, dt) = repropagated(prob, sol);
+        verify_time_s += dt;
         v
     };
     // every feasible solution met, with its re-propagated violation (NaN: not verified)

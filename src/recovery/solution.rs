@@ -131,7 +131,9 @@ pub struct RecoverySolution {
     pub solution: Option<OcpSolution>,
     /// The landing mass gained by the tightened final phase (a hundredfold tighter KKT
     /// tolerance, warm from the optimum; [`super::tighten`]), kg: what the first stop left on
-    /// the table. NaN when it did not run (no feasible optimum) or did not converge.
+    /// the table; measured also when the tightened point is not kept (it exceeds a load limit
+    /// between the path points, [`super::tighten`]). NaN when it did not run (no feasible
+    /// optimum) or did not converge feasible.
     pub tightening_gain_kg: f64,
     /// Minimum MECO mass needed to land dry, kg, when the main problem is infeasible and the
     /// shortfall problem was solved (then `margin_kg` = m_MECO − this, negative); NaN

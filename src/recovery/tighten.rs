@@ -16,8 +16,14 @@
 //! is reported per solve (`tightening_gain_kg`): it is the objective the first stop left on
 //! the table, and — the KKT residual being a hundred times smaller after it — a measured bound
 //! on what the tighter point still leaves, up to the problem's own curvature. The tightened
-//! solution replaces the first only when it converged and is feasible; otherwise the first
-//! stands and the gain is NaN (not measured). The phase is skipped when the tightened
+//! solution replaces the first only when it converged, is feasible at the path points and,
+//! where the first was re-propagated (the mesh refinement's verification), exceeds no load
+//! limit between the path points by more than the first or the refinement's tolerance. Along
+//! those weakly determined directions the tighter solve may buy a few hundredths of a kg by
+//! moving a bulge of α between two path points over its limit (measured on DRL 1619.7 m/s,
+//! 25.7°, 81.1 km: +0.026 kg, the re-propagated α excess 0.1 % → 1.0 %); such a point is the
+//! transcription's room, not a better landing, and the first stands. Otherwise (did not
+//! converge feasible) the first stands and the gain is NaN (not measured). The phase is skipped when the tightened
 //! tolerance would fall below [`TIGHTEST_TOLERANCE`], and it has at most
 //! [`TIGHTEN_MAX_ITERATIONS`] iterations.
 
@@ -53,19 +59,28 @@ pub(crate) struct Tightened {
     pub gain_kg: f64,
     /// The tightened solve, when it ran.
     pub attempt: Option<Attempt>,
+    /// The kept solution's re-propagated load excess `peak/limit − 1` (NaN: not verified).
+    pub violation: f64,
+    /// Wall time of the re-propagation, s.
+    pub verify_time_s: f64,
 }
 
-/// The tightened final phase of the module docs on the feasible optimum `solved`.
+/// The tightened final phase of the module docs on the feasible optimum `solved`, whose
+/// re-propagated load excess is `violation` (NaN: not verified, and the tightened solution is
+/// not verified either).
 pub(crate) fn tighten(
     cfg: &Config,
     dynm: &RecoveryDynamics,
     opts: &RecoveryOptions,
     solved: (RecoveryProblem, OcpSolution, Assessment),
+    violation: f64,
 ) -> Tightened {
     let skip = |kept| Tightened {
         kept,
         gain_kg: f64::NAN,
         attempt: None,
+        violation,
+        verify_time_s: 0.0,
     };
     let tol = opts.sqp.tol_optimality * opts.tighten_factor;
     if !(opts.tighten_factor > 0.0 && opts.tighten_factor < 1.0)
@@ -100,26 +115,51 @@ pub(crate) fn tighten(
             o.sqp.tol_optimality, s.message
         );
     }
-    attempt.time_s = t0.elapsed().as_secs_f64();
+    let mut gain_kg = f64::NAN;
+    let mut verify_time_s = 0.0;
     match solved {
         Ok(s) if s.status == Status::Optimal => {
             let a2 = assess(cfg, dynm, &next, &s);
             attempt.feasible = a2.feasible;
             attempt.landing_mass_kg = a2.landing_mass_kg;
             if a2.feasible {
-                return Tightened {
-                    gain_kg: a2.landing_mass_kg - a.landing_mass_kg,
-                    kept: (next, s, a2),
-                    attempt: Some(attempt),
+                gain_kg = a2.landing_mass_kg - a.landing_mass_kg;
+                let (v2, dt) = if violation.is_nan() {
+                    (f64::NAN, 0.0)
+                } else {
+                    let (ver, dt) = super::refine::repropagated(&next, &s);
+                    (ver.map_or(f64::NAN, |v| v.max_violation_fraction), dt)
                 };
+                verify_time_s = dt;
+                let allowed = violation.max(opts.refine_violation_fraction);
+                if violation.is_nan() || v2 <= allowed {
+                    attempt.time_s = t0.elapsed().as_secs_f64();
+                    return Tightened {
+                        gain_kg,
+                        kept: (next, s, a2),
+                        attempt: Some(attempt),
+                        violation: v2,
+                        verify_time_s,
+                    };
+                }
+                attempt.message = format!(
+                    "{}; not kept: re-propagated, a load limit is exceeded by {:+.2} % between \
+                     the path points (the first: {:+.2} %)",
+                    attempt.message,
+                    100.0 * v2,
+                    100.0 * violation
+                );
             }
         }
         Ok(_) => {}
         Err(e) => attempt.message = format!("tightened final phase: {e}"),
     }
+    attempt.time_s = t0.elapsed().as_secs_f64();
     Tightened {
         kept: (prob, sol, a),
-        gain_kg: f64::NAN,
+        gain_kg,
         attempt: Some(attempt),
+        violation,
+        verify_time_s,
     }
 }

@@ -148,6 +148,13 @@ pub struct SolveRecord {
     /// (≤ 0: inside; NaN: no corridor bounded, e.g. DRL, whose 5° limit is inside it).
     #[serde(default = "nan", deserialize_with = "nan_or_f64")]
     pub max_trim_corridor_excess_deg: f64,
+    /// The re-propagated loads exceed a limit by more than the path tolerance
+    /// (`constraints.path_tol_fraction`, SPEC §3's 0.1 %; the `max_*` columns carry the
+    /// peaks). Ranks the record below one within it ([`Self::better_than`]) and makes the
+    /// batch try a cold solve after a warm one ([`crate::batch::BatchRecord::is_settled`]);
+    /// kept in the journal, not a column of `solutions.csv`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub flown_over_tolerance: bool,
     /// The time history of a solved sample as CSV text (empty when none); not a column of
     /// `solutions.csv`: the batch writes it to `trajectories/<id>.csv` and
     /// `trajectories.parquet`.
@@ -409,12 +416,14 @@ impl SolveRecord {
     }
 
     /// Whether this is a strictly better outcome than `other` (the batch's polishing keeps a
-    /// re-solve only then): feasible beats infeasible, then a computed margin beats none, then
-    /// a margin larger by more than [`BETTER_TOLERANCE_KG`].
+    /// re-solve only then): feasible beats infeasible, then loads within the path tolerance
+    /// on the re-propagated trajectory beat loads over it ([`Self::flown_over_tolerance`]: a
+    /// heavier landing bought with room between the path points is not a better one), then a
+    /// computed margin beats none, then a margin larger by more than [`BETTER_TOLERANCE_KG`].
     pub fn better_than(&self, other: &SolveRecord) -> bool {
-        let key = |r: &SolveRecord| (r.feasible, r.has_margin());
+        let key = |r: &SolveRecord| (r.feasible, !r.flown_over_tolerance, r.has_margin());
         let (ka, kb) = (key(self), key(other));
-        ka > kb || (ka == kb && ka.1 && self.margin_kg > other.margin_kg + BETTER_TOLERANCE_KG)
+        ka > kb || (ka == kb && ka.2 && self.margin_kg > other.margin_kg + BETTER_TOLERANCE_KG)
     }
 
     /// CSV header for a strategy (units in the names).
@@ -710,6 +719,10 @@ mod tests {
         assert!(!b.better_than(&a) && !a.better_than(&b) && !a.better_than(&a));
         b.margin_kg = 600.5;
         assert!(b.better_than(&a) && !a.better_than(&b));
+        // a heavier landing over the path tolerance between the nodes ranks below
+        let mut over = b.clone();
+        over.flown_over_tolerance = true;
+        assert!(a.better_than(&over) && !over.better_than(&a));
         let mut c = SolveRecord::failed(0, "optimal", "");
         c.margin_kg = -20.0; // a computed shortfall
         assert!(a.better_than(&c) && !c.better_than(&a));
@@ -784,6 +797,9 @@ impl<T: StrategyTag> crate::batch::BatchRecord for Tagged<T> {
     }
     fn is_success(&self) -> bool {
         self.record.has_margin()
+    }
+    fn is_settled(&self) -> bool {
+        self.record.has_margin() && !self.record.flown_over_tolerance
     }
     fn status(&self) -> &str {
         &self.record.status

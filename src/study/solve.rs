@@ -363,7 +363,9 @@ pub fn record_of(cfg: &Config, sample: &Sample, sol: &RecoverySolution) -> Solve
                 r.max_axial_load_g = p.axial_load_g.value;
                 r.max_aoa_deg = p.aoa_deg.value;
                 r.max_trim_corridor_excess_deg = p.trim_corridor_excess_deg.value;
-                if v.max_violation_fraction > cfg.constraints.path_tol_fraction {
+                r.flown_over_tolerance =
+                    v.max_violation_fraction > cfg.constraints.path_tol_fraction;
+                if r.flown_over_tolerance {
                     r.reason = format!(
                         "re-propagated: a path limit exceeded by {:.2} % between the nodes",
                         100.0 * v.max_violation_fraction
