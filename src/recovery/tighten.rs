@@ -23,9 +23,9 @@
 //! moving a bulge of α between two path points over its limit (measured on DRL 1619.7 m/s,
 //! 25.7°, 81.1 km: +0.026 kg, the re-propagated α excess 0.1 % → 1.0 %); such a point is the
 //! transcription's room, not a better landing, and the first stands. Otherwise (did not
-//! converge feasible) the first stands and the gain is NaN (not measured). The phase is skipped when the tightened
-//! tolerance would fall below [`TIGHTEST_TOLERANCE`], and it has at most
-//! [`TIGHTEN_MAX_ITERATIONS`] iterations.
+//! converge feasible) the first stands and the gain is NaN (not measured). The phase is
+//! skipped when the tightened tolerance would fall below [`TIGHTEST_TOLERANCE`], and it has
+//! at most [`TIGHTEN_MAX_ITERATIONS`] iterations.
 
 use std::time::Instant;
 
