@@ -179,39 +179,50 @@ fn drl_points_once_called_infeasible_are_feasible_optima() {
     }
 }
 
-/// Issue #18: the verdict does not hang on the KKT tolerance. The DRL nominal point solved
-/// with `solver.kkt_tolerance` a hundredfold tighter (1e-8) and looser (1e-4) than the default
-/// keeps its verdict (optimal, feasible) and its landing mass within 0.5 kg. Measured on the
-/// 13 points of `mecomap bench drl` (`docs/validation.md`): no verdict changes; 8 of 13 landing
-/// masses within 0.5 kg, the others in nearby local optima up to 2.6 kg apart.
+/// Issue #18: neither the verdict nor the landing mass hangs on the KKT tolerance. The DRL
+/// nominal point and the bench point 2150 m/s, 65°, 85 km solved with `solver.kkt_tolerance`
+/// a hundredfold tighter (1e-8) and looser (1e-4) than the default keep their verdict
+/// (optimal, feasible) and their landing mass within 0.5 kg. The tight stop relies on the
+/// interior point's acceptable level (its stationarity stalls between 1e-8 and 1e-6 on some
+/// points), the loose one on the tightened final phase's steps down to 1e-8 with their
+/// re-centred retry (from 1e-4 the second point first stops 3.4 kg short, and the primal-dual
+/// step stalls at its iteration limit). All 13 bench points: `docs/validation.md`.
 #[test]
-fn kkt_tolerance_hundredfold_keeps_the_nominal_verdict() {
+fn kkt_tolerance_hundredfold_keeps_verdict_and_landing_mass() {
     let dir = std::env::temp_dir().join(format!("mecomap-kkt-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let mut masses = Vec::new();
-    for tol in ["1e-6", "1e-8", "1e-4"] {
-        let cfg = dir.join(format!("kkt{tol}.toml"));
-        std::fs::write(&cfg, format!("[solver]\nkkt_tolerance = {tol}\n")).unwrap();
-        let (code, out, err) = mecomap(&[
-            "solve",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--strategy",
-            "drl",
-            "--json",
-        ]);
-        assert_eq!(code, 0, "{err}");
-        let j: serde_json::Value = serde_json::from_str(&out).unwrap();
-        assert_eq!(j["status"], "optimal", "kkt_tolerance {tol}: {out}");
-        assert_eq!(j["feasible"], true, "kkt_tolerance {tol}: {out}");
-        masses.push(j["landing_mass_kg"].as_f64().unwrap());
-    }
-    for (m, tol) in masses[1..].iter().zip(["1e-8", "1e-4"]) {
-        assert!(
-            (m - masses[0]).abs() <= 0.5,
-            "kkt_tolerance {tol}: {m} kg against {} kg at 1e-6",
-            masses[0]
-        );
+    for (v, fpa, h) in [("1900", "50", "85"), ("2150", "65", "85")] {
+        let mut masses = Vec::new();
+        for tol in ["1e-6", "1e-8", "1e-4"] {
+            let cfg = dir.join(format!("kkt{tol}.toml"));
+            std::fs::write(&cfg, format!("[solver]\nkkt_tolerance = {tol}\n")).unwrap();
+            let (code, out, err) = mecomap(&[
+                "solve",
+                "--config",
+                cfg.to_str().unwrap(),
+                "--strategy",
+                "drl",
+                "--velocity",
+                v,
+                "--fpa",
+                fpa,
+                "--altitude",
+                h,
+                "--json",
+            ]);
+            assert_eq!(code, 0, "{err}");
+            let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+            assert_eq!(j["status"], "optimal", "{v}/{fpa}/{h} at {tol}: {out}");
+            assert_eq!(j["feasible"], true, "{v}/{fpa}/{h} at {tol}: {out}");
+            masses.push(j["landing_mass_kg"].as_f64().unwrap());
+        }
+        for (m, tol) in masses[1..].iter().zip(["1e-8", "1e-4"]) {
+            assert!(
+                (m - masses[0]).abs() <= 0.5,
+                "{v}/{fpa}/{h} at kkt_tolerance {tol}: {m} kg against {} kg at 1e-6",
+                masses[0]
+            );
+        }
     }
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -153,22 +153,28 @@ fn drl_alpha_holds_between_the_path_points() {
     assert_loads_hold_when_repropagated(&sol);
 }
 
-/// Issue #18, the tightened final phase is re-propagated: at DRL 1619.7 m/s, 25.7°, 81.1 km
-/// (a paper sample) the first optimum is within 0.1 % between the path points, and the
-/// hundredfold tighter solve gains 0.03 kg by moving a bulge of α between two path points to
-/// 1.0 % over the limit. That point is not kept; its gain is still reported.
+/// Issue #18, the tightened final phase is re-propagated and refined: at DRL 1619.7 m/s,
+/// 25.7°, 81.1 km (a paper sample) the first optimum is within 0.1 % between the path points,
+/// and the hundredfold tighter solve gains 0.03 kg by moving a bulge of α between two path
+/// points to 1.0 % over the limit. That solution is refined like the first optimum (mesh
+/// refinement passes after the tightened step) until its loads hold within SPEC's 0.1 %; its
+/// gain at the same mesh is reported.
 #[test]
-fn a_tightened_point_over_a_limit_between_the_path_points_is_not_kept() {
+fn a_tightened_point_over_a_limit_between_the_path_points_is_refined() {
     let sol = solve_drl_at(1619.737138695079, 25.673634352055817, 81.11610877162035);
     assert_loads_hold_when_repropagated(&sol);
-    let last = sol.attempts.last().expect("attempts");
+    let tightened = sol
+        .attempts
+        .iter()
+        .position(|a| a.message.starts_with("tightened final phase"))
+        .expect("a tightened step");
     assert!(
-        last.message.starts_with("tightened final phase"),
-        "{}",
-        last.message
+        sol.attempts[tightened + 1..]
+            .iter()
+            .any(|a| a.message.starts_with("mesh refinement")),
+        "the tightened solution was not refined: {:#?}",
+        sol.attempts
     );
-    assert!(last.message.contains("not kept"), "{}", last.message);
-    assert!(last.landing_mass_kg > sol.landing_mass_kg);
     assert!(
         sol.tightening_gain_kg.is_finite() && sol.tightening_gain_kg.abs() < 0.1,
         "gain {} kg",

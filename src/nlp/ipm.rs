@@ -78,7 +78,13 @@
 //! **Termination (§2.1, (5)).** `Optimal` when the scaled optimality error
 //! E₀ = max(‖∇L‖∞/s_d, ‖c‖∞, ‖(V−L)z_l‖∞/s_c, ‖(U−V)z_u‖∞/s_c) ≤ `tol` (s_d, s_c with
 //! s_max = 100, (6)) and the unscaled violation ‖viol(g(x))‖∞ ≤ `tol_feasibility` at the
-//! returned point.
+//! returned point. Also `Optimal`, at the acceptable level (IPOPT's options `acceptable_tol`
+//! and `acceptable_iter`, with their defaults 1e-6 and 15), when
+//! E₀ ≤ `acceptable_tol` with the same unscaled violation at the start of
+//! `acceptable_iterations` consecutive iterations: a tolerance below the round-off floor of
+//! the stationarity residual (the recovery problems' Hessian is a forward difference of exact
+//! Jacobians, which stalls E₀ between 1e-8 and 1e-6 on some of them) then ends at a point as good as the
+//! reachable one instead of at the iteration limit; the message says so and gives E₀.
 //!
 //! **Result.** The same [`NlpSolution`] as the SQP: λ with L = f + λᵀg (λ_i > 0 at an active
 //! upper bound), z = z_u − z_l on free variables (0 on fixed ones), `kkt_residual` =
@@ -113,6 +119,12 @@ pub struct IpmSettings {
     pub tol: f64,
     /// Maximum unscaled constraint violation ‖viol(g(x))‖∞ at a solution. Default 1e-6.
     pub tol_feasibility: f64,
+    /// The acceptable level of E₀ (IPOPT's `acceptable_tol`; module docs, "Termination"); it
+    /// matters only when it is above `tol`. Default 1e-6.
+    pub acceptable_tol: f64,
+    /// Consecutive iterations at the acceptable level that end the solve (IPOPT's
+    /// `acceptable_iter`); 0 disables the test. Default 15.
+    pub acceptable_iterations: usize,
     /// Initial barrier parameter μ₀. Default 0.1.
     pub mu_init: f64,
     /// Absolute bound push κ₁ of the starting point. Default 1e-2.
@@ -163,6 +175,8 @@ impl Default for IpmSettings {
             max_iterations: 500,
             tol: 1e-6,
             tol_feasibility: 1e-6,
+            acceptable_tol: 1e-6,
+            acceptable_iterations: 15,
             mu_init: 0.1,
             bound_push: 1e-2,
             bound_frac: 1e-2,
@@ -675,6 +689,8 @@ struct Solver<'a, P: Nlp + ?Sized> {
     last_residual: f64,
     theta_max: f64,
     theta_min: f64,
+    /// Consecutive iterations that started at the acceptable level.
+    acceptable_run: usize,
 }
 
 fn inf_norm(v: &[f64]) -> f64 {
@@ -1607,6 +1623,7 @@ impl<'a, P: Nlp + ?Sized> Solver<'a, P> {
             last_residual: 0.0,
             theta_max: 0.0,
             theta_min: 0.0,
+            acceptable_run: 0,
             d,
         }
     }
@@ -1765,22 +1782,41 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
         })
     }
 
-    /// True when the current point is optimal (scaled E₀ ≤ tol and unscaled violation).
-    fn converged(&self) -> bool {
+    /// The scaled optimality error E₀ and the unscaled violation at the iterate.
+    fn optimality_and_violation(&self) -> (f64, f64) {
         let (e0, _) = self.opt_error(0.0);
         let viol = if self.d.m == 0 {
             0.0
         } else {
             violation(&self.g, &self.d.cl, &self.d.cu)
         };
-        e0 <= self.st.tol && viol <= self.st.tol_feasibility
+        (e0, viol)
     }
 
-    /// The termination tests at the start of an iteration: optimal ([`Self::converged`]),
+    /// The termination tests at the start of an iteration: optimal (E₀ ≤ tol with the
+    /// unscaled violation ≤ tol_feasibility), optimal at the acceptable level (module docs),
     /// the time budget, the iteration limit.
-    fn termination(&self, iter: usize) -> Option<(Status, String)> {
-        if self.converged() {
+    fn termination(&mut self, iter: usize) -> Option<(Status, String)> {
+        let (e0, viol) = self.optimality_and_violation();
+        let feasible = viol <= self.st.tol_feasibility;
+        if e0 <= self.st.tol && feasible {
             return Some((Status::Optimal, "KKT conditions satisfied".into()));
+        }
+        if e0 <= self.st.acceptable_tol && feasible {
+            self.acceptable_run += 1;
+        } else {
+            self.acceptable_run = 0;
+        }
+        if self.st.acceptable_iterations > 0 && self.acceptable_run >= self.st.acceptable_iterations
+        {
+            return Some((
+                Status::Optimal,
+                format!(
+                    "KKT conditions satisfied to the acceptable level (scaled KKT error {e0:.1e} \
+                     ≤ {:.0e} for {} iterations; tolerance {:.0e} not reached)",
+                    self.st.acceptable_tol, self.acceptable_run, self.st.tol
+                ),
+            ));
         }
         if self.deadline_passed() {
             return Some((Status::IterationLimit, "time budget reached".into()));
@@ -2407,6 +2443,92 @@ mod tests {
         assert_eq!(sol.status, Status::Infeasible);
         assert!(sol.constraint_violation > 0.1);
         assert!(sol.stats.iterations < 100);
+    }
+
+    /// min ½(x − 1)² on [−10, 10] whose gradient carries ±5e-7 of alternating noise (the
+    /// round-off floor of a finite-difference derivative): E₀ cannot fall below 1e-9 but stays
+    /// below 1e-6. With the acceptable level (1e-6 for 15 iterations) the solve ends optimal
+    /// at x = 1 ± 1e-6 with the message saying so; without it, at the iteration limit.
+    struct NoisyGradient {
+        calls: usize,
+    }
+
+    impl Nlp for NoisyGradient {
+        fn num_variables(&self) -> usize {
+            1
+        }
+        fn num_constraints(&self) -> usize {
+            0
+        }
+        fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+            lower[0] = -10.0;
+            upper[0] = 10.0;
+        }
+        fn constraint_bounds(&self, _lower: &mut [f64], _upper: &mut [f64]) {}
+        fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+            Vec::new()
+        }
+        fn objective(&mut self, x: &[f64]) -> std::result::Result<f64, EvalError> {
+            Ok(0.5 * (x[0] - 1.0).powi(2))
+        }
+        fn constraints(
+            &mut self,
+            _x: &[f64],
+            _g: &mut [f64],
+        ) -> std::result::Result<(), EvalError> {
+            Ok(())
+        }
+        fn gradient(&mut self, x: &[f64], grad: &mut [f64]) -> std::result::Result<(), EvalError> {
+            self.calls += 1;
+            let noise = if self.calls.is_multiple_of(2) { 5e-7 } else { -5e-7 };
+            grad[0] = x[0] - 1.0 + noise;
+            Ok(())
+        }
+        fn jacobian(&mut self, _x: &[f64], _v: &mut [f64]) -> std::result::Result<(), EvalError> {
+            Ok(())
+        }
+        fn hessian(
+            &mut self,
+            _x: &[f64],
+            sigma: f64,
+            _lambda: &[f64],
+            blocks: &mut [Vec<f64>],
+        ) -> std::result::Result<(), EvalError> {
+            blocks[0][0] = sigma;
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_tolerance_below_the_noise_floor_ends_at_the_acceptable_level() {
+        let strict = IpmSettings {
+            tol: 1e-9,
+            max_iterations: 100,
+            ..IpmSettings::default()
+        };
+        let sol = IpmSolver::new(strict.clone())
+            .solve(&mut NoisyGradient { calls: 0 }, &[5.0])
+            .unwrap();
+        eprintln!(
+            "acceptable: {} ({}) x={:?} it={}",
+            sol.status, sol.message, sol.x, sol.stats.iterations
+        );
+        assert_eq!(sol.status, Status::Optimal, "{}", sol.message);
+        assert!(sol.message.contains("acceptable level"), "{}", sol.message);
+        assert!((sol.x[0] - 1.0).abs() < 1e-6, "x = {}", sol.x[0]);
+        assert!(
+            sol.stats.iterations < 50,
+            "{} iterations",
+            sol.stats.iterations
+        );
+        let never = IpmSettings {
+            acceptable_iterations: 0,
+            ..strict
+        };
+        let sol = IpmSolver::new(never)
+            .solve(&mut NoisyGradient { calls: 0 }, &[5.0])
+            .unwrap();
+        assert_eq!(sol.status, Status::IterationLimit, "{}", sol.message);
     }
 
     /// A deadline in the past stops the solve at once with "time budget reached".

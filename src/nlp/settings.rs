@@ -17,7 +17,7 @@ pub enum NlpMethod {
     Sqp,
     /// The interior-point filter line-search method ([`crate::nlp::IpmSolver`]); it takes
     /// `max_iterations`, `tol_optimality` (as its scaled KKT tolerance), `tol_feasibility`,
-    /// `verbose` and `deadline` from these settings and ignores the trust-region, penalty,
+    /// the acceptable level, `verbose` and `deadline` from these settings and ignores the trust-region, penalty,
     /// convexification and clarabel settings. Problems with second-order cones are rejected.
     InteriorPoint,
 }
@@ -33,6 +33,13 @@ pub struct SqpSettings {
     pub tol_optimality: f64,
     /// Maximum |λ_i|·(distance of g_i to its active bound) at a solution. Default 1e-6.
     pub tol_complementarity: f64,
+    /// The interior-point method's acceptable level of its scaled KKT error
+    /// ([`crate::nlp::IpmSettings::acceptable_tol`]). Ignored by the SQP. Default 1e-6.
+    pub acceptable_tol: f64,
+    /// Consecutive interior-point iterations at the acceptable level that end a solve
+    /// ([`crate::nlp::IpmSettings::acceptable_iterations`]; 0: never). Ignored by the SQP.
+    /// Default 15.
+    pub acceptable_iterations: usize,
     /// Initial trust-region radius (∞-norm, scaled variables). Default 1.
     pub trust_radius_init: f64,
     /// Largest trust-region radius. Default 1e3.
@@ -99,6 +106,8 @@ impl Default for SqpSettings {
             tol_feasibility: 1e-6,
             tol_optimality: 1e-6,
             tol_complementarity: 1e-6,
+            acceptable_tol: 1e-6,
+            acceptable_iterations: 15,
             trust_radius_init: 1.0,
             trust_radius_max: 1e3,
             trust_radius_min: 1e-10,

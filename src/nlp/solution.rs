@@ -5,7 +5,9 @@ use std::fmt;
 /// Outcome of a solve. Every solve ends with one of these; none is an error.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
-    /// The scaled KKT conditions hold within tolerance with zero constraint violation left.
+    /// The scaled KKT conditions hold within tolerance with zero constraint violation left
+    /// (for the interior-point method: or within its acceptable level for a run of
+    /// iterations, which the solution's message states; [`crate::nlp::IpmSettings`]).
     Optimal,
     /// The constraint violation cannot be reduced further (a stationary point of the ℓ1
     /// violation with the violation above tolerance): locally infeasible.

@@ -60,8 +60,9 @@ const WARM_DUAL_MU_MIN: f64 = 1e-5;
 /// the solution's status; errors are returned only for malformed input.
 ///
 /// The NLP solver is chosen by `settings.method`; the interior-point method takes the
-/// iteration limit, `tol_optimality` (its scaled KKT tolerance), `tol_feasibility`, `verbose`
-/// and `deadline` from `settings`, the rest of its settings at their defaults. With
+/// iteration limit, `tol_optimality` (its scaled KKT tolerance), `tol_feasibility`, the
+/// acceptable level (`acceptable_tol`, `acceptable_iterations`), `verbose` and `deadline` from
+/// `settings`, the rest of its settings at their defaults. With
 /// `settings.warm_start` it starts from a small barrier (μ₀ = 1e-4, bound pushes 1e-5), and
 /// from the guess's multipliers when they fit the transcription (a primal-dual warm start,
 /// μ₀ = the barrier they belong to, at least 1e-5).
@@ -75,6 +76,8 @@ pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpS
                 max_iterations: settings.max_iterations,
                 tol: settings.tol_optimality,
                 tol_feasibility: settings.tol_feasibility,
+                acceptable_tol: settings.acceptable_tol,
+                acceptable_iterations: settings.acceptable_iterations,
                 verbose: settings.verbose,
                 deadline: settings.deadline,
                 ..IpmSettings::default()

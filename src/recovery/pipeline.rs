@@ -75,14 +75,12 @@ pub(crate) fn solve_structures(
     } else {
         best
     };
-    // the feasible optimum solved once more at a hundredfold tighter KKT tolerance
+    // the feasible optimum solved again at hundredfold tighter KKT tolerances down to 1e-8
     // ([`super::tighten`]): the landing mass the first stop left on the table, reported
     let (prob, sol, a) = if a.feasible {
         let t = super::tighten::tighten(cfg, dynm, opts, (prob, sol, a), excess);
-        if let Some(at) = t.attempt {
-            iterations += at.iterations;
-            out.attempts.push(at);
-        }
+        iterations += t.attempts.iter().map(|at| at.iterations).sum::<usize>();
+        out.attempts.extend(t.attempts);
         out.tightening_gain_kg = t.gain_kg;
         out.verify_time_s += t.verify_time_s;
         excess = t.violation;

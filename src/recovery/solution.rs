@@ -129,11 +129,12 @@ pub struct RecoverySolution {
     pub attempts: Vec<Attempt>,
     /// The kept optimal-control solution.
     pub solution: Option<OcpSolution>,
-    /// The landing mass gained by the tightened final phase (a hundredfold tighter KKT
-    /// tolerance, warm from the optimum; [`super::tighten`]), kg: what the first stop left on
-    /// the table; measured also when the tightened point is not kept (it exceeds a load limit
-    /// between the path points, [`super::tighten`]). NaN when it did not run (no feasible
-    /// optimum) or did not converge feasible.
+    /// The landing mass gained by the tightened final phase (KKT tolerances a hundred times
+    /// smaller per step down to 1e-8, warm from the optimum, on its mesh; [`super::tighten`]),
+    /// kg: what the first stop left on the table; measured also when a step's solution is not
+    /// kept (it exceeds a load limit between the path points after refinement). NaN when it
+    /// did not run (no feasible optimum, or a tolerance at or below 1e-8) or its first step
+    /// did not converge feasible.
     pub tightening_gain_kg: f64,
     /// Minimum MECO mass needed to land dry, kg, when the main problem is infeasible and the
     /// shortfall problem was solved (then `margin_kg` = m_MECO − this, negative); NaN

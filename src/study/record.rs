@@ -126,9 +126,10 @@ pub struct SolveRecord {
     /// Final scaled KKT residual.
     #[serde(deserialize_with = "nan_or_f64")]
     pub kkt_residual: f64,
-    /// Landing mass gained by the tightened final phase of the optimum (a hundredfold tighter
-    /// KKT tolerance, warm from it: what the first stop left on the table), kg; NaN when not
-    /// measured (no feasible optimum, or the tightened solve did not converge).
+    /// Landing mass gained by the tightened final phase of the optimum (KKT tolerances a
+    /// hundred times smaller per step down to 1e-8, warm from it: what the first stop left on
+    /// the table), kg; NaN when not measured (no feasible optimum, or the first tightened step
+    /// did not converge).
     #[serde(default = "nan", deserialize_with = "nan_or_f64")]
     pub tightening_gain_kg: f64,
     /// Peak dynamic pressure at the collocation nodes (what the NLP constrained), Pa; the
