@@ -33,11 +33,19 @@ fn tmp(name: &str) -> PathBuf {
 
 /// Ids of the journal's lines, in file order.
 fn journal_ids(dir: &Path) -> Vec<usize> {
+    journal_entries(dir)
+        .iter()
+        .filter(|v| v["polish_from"].is_null())
+        .map(|v| v["id"].as_u64().unwrap() as usize)
+        .collect()
+}
+
+/// The journal's entries, parsed.
+fn journal_entries(dir: &Path) -> Vec<serde_json::Value> {
     std::fs::read_to_string(dir.join("journal.jsonl"))
         .unwrap_or_default()
         .lines()
         .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-        .map(|v| v["id"].as_u64().unwrap() as usize)
         .collect()
 }
 
@@ -127,12 +135,25 @@ fn micro_study_runs_resumes_and_maps() {
     ] {
         assert!(drl.join(f).exists(), "{f} missing: {o}\n{e}");
     }
-    // the outlier pass ran: too few samples for a local plane, nothing flagged
+    // the outlier pass ran: too few samples for a local plane, nothing flagged; it re-solves
+    // only the samples whose flown loads exceed the path tolerance
     let outliers: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(drl.join("outliers.json")).unwrap()).unwrap();
     assert_eq!(outliers["flagged"], serde_json::json!([]), "{outliers}");
     assert!(o.contains("outlier pass"), "{o}");
-    // every sample recorded exactly once, solved or with a status
+    let over: Vec<u64> = outliers["over_load_tolerance"]
+        .as_array()
+        .expect("over_load_tolerance")
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    for e in journal_entries(&drl)
+        .iter()
+        .filter(|e| !e["polish_from"].is_null())
+    {
+        assert!(over.contains(&e["id"].as_u64().unwrap()), "{e}: {outliers}");
+    }
+    // every sample recorded exactly once by the batch, solved or with a status
     let mut ids = journal_ids(&drl);
     ids.sort();
     assert_eq!(ids, (0..6).collect::<Vec<_>>(), "{o}\n{e}");

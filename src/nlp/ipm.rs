@@ -2480,7 +2480,11 @@ mod tests {
         }
         fn gradient(&mut self, x: &[f64], grad: &mut [f64]) -> std::result::Result<(), EvalError> {
             self.calls += 1;
-            let noise = if self.calls.is_multiple_of(2) { 5e-7 } else { -5e-7 };
+            let noise = if self.calls.is_multiple_of(2) {
+                5e-7
+            } else {
+                -5e-7
+            };
             grad[0] = x[0] - 1.0 + noise;
             Ok(())
         }

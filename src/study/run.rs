@@ -18,9 +18,15 @@
 //! ([`super::fit::loo_outliers`]) — a worse local optimum than their neighbours', typically —
 //! are re-solved warm from each of their n nearest solved neighbours (the batch's polishing
 //! restricted to them), the better optimum is kept, and the surrogate is fitted to the result.
+//! The pass also re-solves, the same way, every solved sample whose loads on the re-propagated
+//! trajectory still exceed SPEC's 0.1 % after its solves ([`SolveRecord::flown_over_tolerance`]:
+//! the mesh refinement's passes ran out, or oscillated, before the loads came within it): a
+//! neighbour's solution starts it on another path through the refinement, and a re-solve
+//! within the tolerance ranks above one over it ([`SolveRecord::better_than`]).
 //! The flags come from the records before any polishing, so a resumed run flags the same
 //! samples and solves nothing again. `outliers.json` lists the
-//! flagged samples with their errors and the polishing summary (improved, by how much).
+//! flagged samples with their errors, the samples over the load tolerance, and the polishing
+//! summary (improved, by how much).
 //!
 //! The fingerprint that guards a resumed run covers the configuration without its `[maps]`
 //! section and study name (which change figures, not solves) and the sample list.
@@ -70,6 +76,9 @@ pub struct OutlierReport {
     pub neighbours: usize,
     /// The flagged samples, largest ratio first.
     pub flagged: Vec<FlaggedSample>,
+    /// Samples re-solved because their re-propagated loads exceed the 0.1 % path tolerance
+    /// (not flagged as off the trend), ascending.
+    pub over_load_tolerance: Vec<usize>,
     /// The re-solves (`None` when nothing was flagged).
     pub resolves: Option<Resolves>,
 }
@@ -95,14 +104,17 @@ impl OutlierReport {
     pub fn summary(&self) -> String {
         match &self.resolves {
             None => format!(
-                "outlier pass: no sample off its neighbours' trend by more than {}σ",
+                "outlier pass: no sample off its neighbours' trend by more than {}σ or over the \
+                 load tolerance",
                 self.threshold_sigmas
             ),
             Some(r) => format!(
-                "outlier pass: {} sample(s) off their neighbours' trend by more than {}σ re-solved \
-                 from {} neighbours: {} improved (total {:.2} kg, largest {:.2} kg)",
+                "outlier pass: {} sample(s) off their neighbours' trend by more than {}σ and {} \
+                 over the load tolerance re-solved from {} neighbours: {} improved (total {:.2} \
+                 kg, largest {:.2} kg)",
                 self.flagged.len(),
                 self.threshold_sigmas,
+                self.over_load_tolerance.len(),
                 self.neighbours,
                 r.improved_ids.len(),
                 r.total_improvement_kg,
@@ -264,6 +276,7 @@ fn outlier_pass(
             .collect(),
     };
     let flagged = super::fit::loo_outliers(design, &pre, OUTLIER_SIGMAS);
+    let over_load_tolerance = over_load_tolerance(&pre, &flagged);
     let mut report = OutlierReport {
         threshold_sigmas: OUTLIER_SIGMAS,
         neighbours: opts.outlier_neighbours,
@@ -275,12 +288,14 @@ fn outlier_pass(
                 local_sigma_kg: sigma,
             })
             .collect(),
+        over_load_tolerance: over_load_tolerance.clone(),
         resolves: None,
     };
-    let polished = if flagged.is_empty() {
+    let polished = if flagged.is_empty() && over_load_tolerance.is_empty() {
         None
     } else {
         let mut ids: Vec<usize> = flagged.iter().map(|f| f.0).collect();
+        ids.extend(over_load_tolerance);
         ids.sort_unstable();
         let mut o = opts.clone();
         o.polish_neighbours = opts.outlier_neighbours;
@@ -301,6 +316,19 @@ fn outlier_pass(
     write_atomic(&path, json.as_bytes())
         .with_context(|| format!("cannot write `{}`", path.display()))?;
     Ok((report, polished))
+}
+
+/// The ids, ascending, of the records whose re-propagated loads exceed the path tolerance
+/// ([`SolveRecord::flown_over_tolerance`]) and that are not among the `flagged` outliers
+/// (id, residual, σ).
+fn over_load_tolerance(records: &[SolveRecord], flagged: &[(usize, f64, f64)]) -> Vec<usize> {
+    let mut ids: Vec<usize> = records
+        .iter()
+        .filter(|r| r.flown_over_tolerance && !flagged.iter().any(|f| f.0 == r.id))
+        .map(|r| r.id)
+        .collect();
+    ids.sort_unstable();
+    ids
 }
 
 /// Solves (or resumes) `samples` of `strategy` in the journalled batch of `dir` with the
@@ -401,4 +429,25 @@ pub fn refit_study(dir: &Path) -> anyhow::Result<(Surrogate, FitReport)> {
         );
     }
     fit_and_save(&cfg, &design, &records, dir).map_err(|e| anyhow::anyhow!(e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The outlier pass re-solves the samples whose flown loads exceed the path tolerance,
+    /// once each: not those within it, and not again those already flagged as off the trend.
+    #[test]
+    fn samples_over_the_load_tolerance_join_the_outlier_pass() {
+        let rec = |id: usize, over: bool| {
+            let mut r = SolveRecord::failed(id, "optimal", "");
+            r.feasible = true;
+            r.flown_over_tolerance = over;
+            r
+        };
+        let records = vec![rec(4, true), rec(1, false), rec(7, true), rec(2, true)];
+        let flagged = vec![(7, -40.0, 5.0)];
+        assert_eq!(over_load_tolerance(&records, &flagged), vec![2, 4]);
+        assert!(over_load_tolerance(&records[1..2], &[]).is_empty());
+    }
 }

@@ -37,7 +37,12 @@
 //! over the samples scored by the LOOCV (corners left out as in the fit), with the bandwidth
 //! `h` = 2 × the root-mean-square nearest-neighbour distance of those samples (in kernel
 //! coordinates): a few sample spacings, so the level follows the data's regions and not single
-//! samples.
+//! samples. The `e_k²` it averages are the parts of the squared leave-one-out errors that the
+//! kriging variance does not explain, `max(e_k² − s² v_k, 0)` (with the scale `s` below;
+//! alternated [`NOISE_SPLIT_ITERATIONS`] times from the raw `e_k²`): a leave-one-out error
+//! carries the interpolation error of a design with a hole at `z_k`, which the term `s² v`
+//! already accounts for, and counted again in `τ²` it widened σ at the points between
+//! full-design samples (on the paper DRL study: 91 % of the test errors within 1σ).
 //!
 //! # σ and its calibration
 //!
@@ -47,7 +52,8 @@
 //!
 //! `s` (output units) maximises the Gaussian likelihood of the leave-one-out errors
 //! `e_k ~ N(0, τ²₋ₖ(z_k) + s² v_k)` (`τ₋ₖ` without sample `k`; grid search in `s²`, 0
-//! included); it lets σ grow away from the samples. `c` makes `2σ` cover the fraction
+//! included), refitted after each split of the errors above; it lets σ grow away from the
+//! samples. `c` makes `2σ` cover the fraction
 //! `Φ(2) − Φ(−2) = 0.9545` of the leave-one-out errors: `c = q_0.9545(|e_k| / σ̃_k) / 2`,
 //! `σ̃_k² = τ²₋ₖ(z_k) + s² v_k` (1 for exactly Gaussian errors of those σ). Held-out test points
 //! check the calibration independently ([`super::ValidationMetrics::within_2_sigma`]).
@@ -75,6 +81,9 @@ pub(crate) struct Variance {
     loo_zk: Vec<f64>,
     /// Their squared leave-one-out errors, output units².
     loo_e2: Vec<f64>,
+    /// The part of each squared leave-one-out error the kriging variance does not explain,
+    /// `max(e_k² − s² v_k, 0)`: what the local error level averages.
+    noise_e2: Vec<f64>,
     /// Bandwidth `h` of the local error level, kernel coordinates.
     bandwidth: f64,
     /// Kriging scale `s`, output units.
@@ -190,15 +199,30 @@ impl Variance {
             s_inv,
             bandwidth: bandwidth(&loo_zk, d),
             loo_zk,
+            noise_e2: loo_e2.clone(),
             loo_e2,
             scale: 0.0,
             coverage: 1.0,
             loo: Vec::new(),
         };
-        let tau2: Vec<f64> = (0..loo_v.len())
-            .map(|k| var.local_error2(&var.loo_zk[k * d..(k + 1) * d], Some(k)))
-            .collect();
+        let local = |var: &Self| -> Vec<f64> {
+            (0..loo_v.len())
+                .map(|k| var.local_error2(&var.loo_zk[k * d..(k + 1) * d], Some(k)))
+                .collect()
+        };
+        let mut tau2 = local(&var);
         var.scale = kriging_scale(&var.loo_e2, &tau2, &loo_v);
+        for _ in 0..NOISE_SPLIT_ITERATIONS {
+            let s2 = var.scale * var.scale;
+            var.noise_e2 = var
+                .loo_e2
+                .iter()
+                .zip(&loo_v)
+                .map(|(e2, v)| (e2 - s2 * v).max(0.0))
+                .collect();
+            tau2 = local(&var);
+            var.scale = kriging_scale(&var.loo_e2, &tau2, &loo_v);
+        }
         let sd: Vec<f64> = tau2
             .iter()
             .zip(&loo_v)
@@ -249,7 +273,7 @@ impl Variance {
         let (mut num, mut den) = (0.0, 0.0);
         for k in (0..d2.len()).filter(keep) {
             let w = (-(d2[k] - d2_min) / h2).exp();
-            num += w * self.loo_e2[k];
+            num += w * self.noise_e2[k];
             den += w;
         }
         num / den
@@ -284,6 +308,10 @@ impl Variance {
 
 /// `h` = 2 × the root-mean-square nearest-neighbour distance of the row-major `K × d` points
 /// (1 with fewer than two points).
+/// Alternations of the split of the leave-one-out errors into the kriging part and the local
+/// error level (module docs).
+const NOISE_SPLIT_ITERATIONS: usize = 3;
+
 fn bandwidth(zk: &[f64], d: usize) -> f64 {
     let pts: Vec<Vec<f64>> = zk.chunks_exact(d).map(<[f64]>::to_vec).collect();
     match mecomap_sampling::rms_nearest_neighbour_distance(&pts) {
