@@ -42,7 +42,8 @@
 //! alternated [`NOISE_SPLIT_ITERATIONS`] times from the raw `e_k²`): a leave-one-out error
 //! carries the interpolation error of a design with a hole at `z_k`, which the term `s² v`
 //! already accounts for, and counted again in `τ²` it widened σ at the points between
-//! full-design samples (on the paper DRL study: 91 % of the test errors within 1σ).
+//! full-design samples (on the paper DRL study the mean 2σ was 3.58 × the test RMSE with the
+//! raw errors, 2.99 × with the split; `docs/validation.md`).
 //!
 //! # σ and its calibration
 //!
