@@ -60,11 +60,12 @@ fn run(cfg: &Path, out: &Path, limit_blocks: Option<u32>) -> (i32, String, Strin
 fn journal_ids(dir: &Path) -> Vec<u64> {
     let text = std::fs::read_to_string(dir.join("journal.jsonl")).unwrap_or_default();
     assert!(text.is_empty() || text.ends_with('\n'), "torn last line");
+    // the batch's lines (the outlier pass may add polishing lines for a sample whose flown
+    // loads exceed the path tolerance)
     text.lines()
-        .map(|l| {
-            let v: serde_json::Value = serde_json::from_str(l).expect("a whole journal line");
-            v["id"].as_u64().unwrap()
-        })
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).expect("a whole journal line"))
+        .filter(|v| v["polish_from"].is_null())
+        .map(|v| v["id"].as_u64().unwrap())
         .collect()
 }
 
