@@ -93,7 +93,9 @@ pub const Z86_M: f64 = 86_000.0;
 /// K (US 1976, Table 5, T7).
 const T7_K: f64 = 186.8673;
 
-/// State of the atmosphere at one geometric altitude, with first derivatives w.r.t. altitude.
+/// State of the atmosphere at one geometric altitude, with first derivatives w.r.t. altitude
+/// and the second derivatives of pressure, density and speed of sound (those the equations of
+/// motion use; exact for the formula or the Hermite table in force at that altitude).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AtmosphereSample {
     /// Geometric altitude the sample was requested for, m.
@@ -114,6 +116,12 @@ pub struct AtmosphereSample {
     pub ddensity_dh: f64,
     /// da/dh, 1/s.
     pub dspeed_of_sound_dh: f64,
+    /// d²p/dh², Pa/m².
+    pub d2pressure_dh2: f64,
+    /// d²ρ/dh², kg/m⁵.
+    pub d2density_dh2: f64,
+    /// d²a/dh², 1/(m·s).
+    pub d2speed_of_sound_dh2: f64,
 }
 
 impl AtmosphereSample {
@@ -128,6 +136,9 @@ impl AtmosphereSample {
             dpressure_dh: f64::NAN,
             ddensity_dh: f64::NAN,
             dspeed_of_sound_dh: f64::NAN,
+            d2pressure_dh2: f64::NAN,
+            d2density_dh2: f64::NAN,
+            d2speed_of_sound_dh2: f64::NAN,
         }
     }
 }
@@ -174,6 +185,9 @@ pub fn us76(altitude_m: f64) -> AtmosphereSample {
             dpressure_dh: 0.0,
             ddensity_dh: 0.0,
             dspeed_of_sound_dh: 0.0,
+            d2pressure_dh2: 0.0,
+            d2density_dh2: 0.0,
+            d2speed_of_sound_dh2: 0.0,
             ..lower::sample(CLAMP_ALTITUDE_M)
         }
     } else if altitude_m < Z86_M {
@@ -273,6 +287,60 @@ mod tests {
             86_300.0, 86_700.0, 99_500.0, 100_400.0, 150_500.0, 999_500.0,
         ] {
             check_derivatives(z, 1.0, 2e-5);
+        }
+    }
+
+    /// d²p/dh², d²ρ/dh², d²a/dh² against central differences of the (exact) first
+    /// derivatives with a 1 m step, inside layers and Hermite cells, where the second
+    /// derivatives are continuous; relative tolerance 1e-5 (the step's truncation error, with a
+    /// floor of 1e-12 of the value per m²).
+    #[test]
+    fn val_second_derivatives_match_differences_of_the_first() {
+        for z in [
+            -2_000.0,
+            5_000.0,
+            15_000.0,
+            25_000.0,
+            40_000.0,
+            49_000.0,
+            60_000.0,
+            75_000.0,
+            83_000.0,
+            86_300.0,
+            86_700.0,
+            99_500.0,
+            150_500.0,
+            999_500.0,
+            1_050_000.0,
+        ] {
+            let s = us76(z);
+            let (lo, hi) = (us76(z - 1.0), us76(z + 1.0));
+            for (name, analytic, numeric, value) in [
+                (
+                    "p",
+                    s.d2pressure_dh2,
+                    (hi.dpressure_dh - lo.dpressure_dh) / 2.0,
+                    s.pressure_pa,
+                ),
+                (
+                    "rho",
+                    s.d2density_dh2,
+                    (hi.ddensity_dh - lo.ddensity_dh) / 2.0,
+                    s.density_kg_m3,
+                ),
+                (
+                    "a",
+                    s.d2speed_of_sound_dh2,
+                    (hi.dspeed_of_sound_dh - lo.dspeed_of_sound_dh) / 2.0,
+                    s.speed_of_sound_m_s,
+                ),
+            ] {
+                let scale = analytic.abs().max(1e-12 * value.abs());
+                assert!(
+                    (analytic - numeric).abs() <= 1e-5 * scale,
+                    "d²{name}/dh² at {z} m: analytic {analytic:e}, difference {numeric:e}"
+                );
+            }
         }
     }
 

@@ -11,6 +11,10 @@
 //! atmosphere, the aerodynamic tables — enter through [`Scalar::chain`] and
 //! [`Scalar::chain2`], the chain rule for one and two arguments.
 //!
+//! [`Dual2<N, T>`] carries second derivatives as well (the Hessian with respect to the `N` seeds),
+//! for the exact Hessian of the Lagrangian; the `f64` routines then also supply their second
+//! derivatives to [`Scalar::chain`] and [`Scalar::chain2`].
+//!
 //! `Dual<N>` is `Copy` and allocation-free (a value and an `[f64; N]`), which matters in the
 //! optimiser's inner loop; that is why mecomap carries its own small type instead of a general
 //! crate with optional heap-backed derivative storage.
@@ -56,10 +60,13 @@ pub trait Scalar:
     fn powf(self, p: f64) -> Self;
     /// Integer power.
     fn powi(self, n: i32) -> Self;
-    /// Apply a univariate function given its value `f` and derivative `df` at `self.re()`.
-    fn chain(self, f: f64, df: f64) -> Self;
-    /// Apply a bivariate function `g(self, other)` given its value and partial derivatives.
-    fn chain2(self, other: Self, g: f64, dg_dself: f64, dg_dother: f64) -> Self;
+    /// Apply a univariate function given its value `f` and first and second derivatives `df`,
+    /// `d2f` at `self.re()` (first-order types ignore `d2f`).
+    fn chain(self, f: f64, df: f64, d2f: f64) -> Self;
+    /// Apply a bivariate function `g(self, other)` given its value, its gradient
+    /// `d = [∂g/∂self, ∂g/∂other]` and its second derivatives
+    /// `dd = [∂²g/∂self², ∂²g/∂self∂other, ∂²g/∂other²]` (first-order types ignore `dd`).
+    fn chain2(self, other: Self, g: f64, d: [f64; 2], dd: [f64; 3]) -> Self;
 }
 
 impl Scalar for f64 {
@@ -108,11 +115,11 @@ impl Scalar for f64 {
         f64::powi(self, n)
     }
     #[inline]
-    fn chain(self, f: f64, _df: f64) -> Self {
+    fn chain(self, f: f64, _df: f64, _d2f: f64) -> Self {
         f
     }
     #[inline]
-    fn chain2(self, _other: Self, g: f64, _a: f64, _b: f64) -> Self {
+    fn chain2(self, _other: Self, g: f64, _d: [f64; 2], _dd: [f64; 3]) -> Self {
         g
     }
 }
@@ -322,16 +329,351 @@ impl<const N: usize> Scalar for Dual<N> {
         self.scale(v, f64::from(n) * self.re.powi(n - 1))
     }
     #[inline]
-    fn chain(self, f: f64, df: f64) -> Self {
+    fn chain(self, f: f64, df: f64, _d2f: f64) -> Self {
         self.scale(f, df)
     }
     #[inline]
-    fn chain2(self, other: Self, g: f64, a: f64, b: f64) -> Self {
+    fn chain2(self, other: Self, g: f64, d: [f64; 2], _dd: [f64; 3]) -> Self {
         let mut eps = [0.0; N];
         for (k, e) in eps.iter_mut().enumerate() {
-            *e = a * self.eps[k] + b * other.eps[k];
+            *e = d[0] * self.eps[k] + d[1] * other.eps[k];
         }
         Self { re: g, eps }
+    }
+}
+
+/// A second-order (hyper-)dual number with `N` derivative directions: the value, the gradient
+/// and the Hessian with respect to the seeds; `T = N(N + 1)/2` entries hold the Hessian's
+/// upper triangle.
+///
+/// It carries the truncated second-order Taylor polynomial
+/// `a + Σ_k g_k ε_k + ½ Σ_jk H_jk ε_j ε_k`, with products of three ε dropped, so every
+/// operation propagates value, gradient and Hessian exactly (Fike & Alonso, "The Development
+/// of Hyper-Dual Numbers for Exact Second-Derivative Calculations", AIAA 2011-886; Griewank &
+/// Walther 2008, ch. 13). For a univariate function φ, `φ(a)` has gradient `φ'(a) g` and
+/// Hessian `φ'(a) H + φ''(a) g gᵀ`; a product `a b` has Hessian
+/// `a H_b + b H_a + g_a g_bᵀ + g_b g_aᵀ`.
+///
+/// Each number also records the range `lo..hi` of seeds its derivatives may depend on (the
+/// union of its operands' ranges), and operations only touch that range: in the equations of
+/// motion most intermediate values depend on the position or the velocity alone, whose
+/// Hessians are 3 × 3. Read entries with [`Dual2::second`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dual2<const N: usize, const T: usize> {
+    /// Value.
+    pub re: f64,
+    /// First derivatives.
+    pub eps: [f64; N],
+    /// Second derivatives: the upper triangle, row by row (`(i, j ≥ i)` at
+    /// `i·N − i(i − 1)/2 + j − i`).
+    pub hess: [f64; T],
+    lo: usize,
+    hi: usize,
+}
+
+/// Start of row `i` of the packed upper triangle of an `n × n` matrix, minus `i` (so entry
+/// `(i, j)` is at `tri(n, i) + j`).
+#[inline]
+const fn tri(n: usize, i: usize) -> usize {
+    i * n - i * (i + 1) / 2
+}
+
+impl<const N: usize, const T: usize> Dual2<N, T> {
+    /// A constant.
+    #[inline]
+    pub fn constant(re: f64) -> Self {
+        const { assert!(T == N * (N + 1) / 2, "Dual2<N, T> needs T = N(N + 1)/2") };
+        Self {
+            re,
+            eps: [0.0; N],
+            hess: [0.0; T],
+            lo: 0,
+            hi: 0,
+        }
+    }
+    /// The `k`-th independent variable with value `re`.
+    #[inline]
+    pub fn variable(re: f64, k: usize) -> Self {
+        let mut d = Self::constant(re);
+        d.eps[k] = 1.0;
+        (d.lo, d.hi) = (k, k + 1);
+        d
+    }
+    /// ∂²/∂z_i∂z_j.
+    #[inline]
+    pub fn second(&self, i: usize, j: usize) -> f64 {
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        self.hess[tri(N, i) + j]
+    }
+    /// The union of two seed ranges.
+    #[inline]
+    fn span(&self, o: &Self) -> (usize, usize) {
+        if self.lo == self.hi {
+            (o.lo, o.hi)
+        } else if o.lo == o.hi {
+            (self.lo, self.hi)
+        } else {
+            (self.lo.min(o.lo), self.hi.max(o.hi))
+        }
+    }
+    /// φ(self) for φ with value `f`, derivative `df` and second derivative `d2f` at `self.re`.
+    #[inline]
+    fn unary(&self, f: f64, df: f64, d2f: f64) -> Self {
+        let mut out = Self::constant(f);
+        (out.lo, out.hi) = (self.lo, self.hi);
+        for i in self.lo..self.hi {
+            out.eps[i] = df * self.eps[i];
+            let gi = d2f * self.eps[i];
+            let b = tri(N, i);
+            for j in i..self.hi {
+                out.hess[b + j] = df * self.hess[b + j] + gi * self.eps[j];
+            }
+        }
+        out
+    }
+    /// The value, gradient and Hessian scaled by `s` (a linear map).
+    #[inline]
+    fn scaled(mut self, s: f64) -> Self {
+        self.re *= s;
+        for i in self.lo..self.hi {
+            self.eps[i] *= s;
+            let b = tri(N, i);
+            for j in i..self.hi {
+                self.hess[b + j] *= s;
+            }
+        }
+        self
+    }
+    /// `self + s·o` (s = ±1).
+    #[inline]
+    fn plus(mut self, o: &Self, s: f64) -> Self {
+        self.re += s * o.re;
+        (self.lo, self.hi) = self.span(o);
+        for i in o.lo..o.hi {
+            self.eps[i] += s * o.eps[i];
+            let b = tri(N, i);
+            for j in i..o.hi {
+                self.hess[b + j] += s * o.hess[b + j];
+            }
+        }
+        self
+    }
+}
+
+impl<const N: usize, const T: usize> Add for Dual2<N, T> {
+    type Output = Self;
+    #[inline]
+    fn add(self, o: Self) -> Self {
+        self.plus(&o, 1.0)
+    }
+}
+impl<const N: usize, const T: usize> Sub for Dual2<N, T> {
+    type Output = Self;
+    #[inline]
+    fn sub(self, o: Self) -> Self {
+        self.plus(&o, -1.0)
+    }
+}
+impl<const N: usize, const T: usize> Mul for Dual2<N, T> {
+    type Output = Self;
+    #[inline]
+    fn mul(self, o: Self) -> Self {
+        let mut out = Self::constant(self.re * o.re);
+        let (lo, hi) = self.span(&o);
+        (out.lo, out.hi) = (lo, hi);
+        for i in lo..hi {
+            out.eps[i] = self.eps[i] * o.re + self.re * o.eps[i];
+            let (a, c) = (self.eps[i], o.eps[i]);
+            let b = tri(N, i);
+            for j in i..hi {
+                out.hess[b + j] = self.re * o.hess[b + j]
+                    + o.re * self.hess[b + j]
+                    + a * o.eps[j]
+                    + c * self.eps[j];
+            }
+        }
+        out
+    }
+}
+impl<const N: usize, const T: usize> Div for Dual2<N, T> {
+    type Output = Self;
+    #[inline]
+    fn div(self, o: Self) -> Self {
+        let inv = 1.0 / o.re;
+        self * o.unary(inv, -inv * inv, 2.0 * inv * inv * inv)
+    }
+}
+impl<const N: usize, const T: usize> Neg for Dual2<N, T> {
+    type Output = Self;
+    #[inline]
+    fn neg(self) -> Self {
+        self.scaled(-1.0)
+    }
+}
+impl<const N: usize, const T: usize> Add<f64> for Dual2<N, T> {
+    type Output = Self;
+    #[inline]
+    fn add(mut self, o: f64) -> Self {
+        self.re += o;
+        self
+    }
+}
+impl<const N: usize, const T: usize> Sub<f64> for Dual2<N, T> {
+    type Output = Self;
+    #[inline]
+    fn sub(mut self, o: f64) -> Self {
+        self.re -= o;
+        self
+    }
+}
+impl<const N: usize, const T: usize> Mul<f64> for Dual2<N, T> {
+    type Output = Self;
+    #[inline]
+    fn mul(self, o: f64) -> Self {
+        self.scaled(o)
+    }
+}
+impl<const N: usize, const T: usize> Div<f64> for Dual2<N, T> {
+    type Output = Self;
+    #[inline]
+    fn div(self, o: f64) -> Self {
+        self.scaled(1.0 / o)
+    }
+}
+impl<const N: usize, const T: usize> AddAssign for Dual2<N, T> {
+    #[inline]
+    fn add_assign(&mut self, o: Self) {
+        *self = self.plus(&o, 1.0);
+    }
+}
+impl<const N: usize, const T: usize> SubAssign for Dual2<N, T> {
+    #[inline]
+    fn sub_assign(&mut self, o: Self) {
+        *self = self.plus(&o, -1.0);
+    }
+}
+impl<const N: usize, const T: usize> MulAssign for Dual2<N, T> {
+    #[inline]
+    fn mul_assign(&mut self, o: Self) {
+        *self = *self * o;
+    }
+}
+
+impl<const N: usize, const T: usize> Scalar for Dual2<N, T> {
+    #[inline]
+    fn cst(v: f64) -> Self {
+        Self::constant(v)
+    }
+    #[inline]
+    fn re(&self) -> f64 {
+        self.re
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        let s = self.re.sqrt();
+        self.unary(s, 0.5 / s, -0.25 / (s * self.re))
+    }
+    #[inline]
+    fn exp(self) -> Self {
+        let e = self.re.exp();
+        self.unary(e, e, e)
+    }
+    #[inline]
+    fn ln(self) -> Self {
+        let inv = 1.0 / self.re;
+        self.unary(self.re.ln(), inv, -inv * inv)
+    }
+    #[inline]
+    fn sin(self) -> Self {
+        let (s, c) = self.re.sin_cos();
+        self.unary(s, c, -s)
+    }
+    #[inline]
+    fn cos(self) -> Self {
+        let (s, c) = self.re.sin_cos();
+        self.unary(c, -s, -c)
+    }
+    #[inline]
+    fn acos(self) -> Self {
+        let w = 1.0 - self.re * self.re;
+        let d = -1.0 / w.sqrt();
+        self.unary(self.re.acos(), d, d * self.re / w)
+    }
+    #[inline]
+    fn atan2(self, x: Self) -> Self {
+        let (y0, x0) = (self.re, x.re);
+        let r2 = y0 * y0 + x0 * x0;
+        let r4 = r2 * r2;
+        self.chain2(
+            x,
+            y0.atan2(x0),
+            [x0 / r2, -y0 / r2],
+            [
+                -2.0 * x0 * y0 / r4,
+                (y0 * y0 - x0 * x0) / r4,
+                2.0 * x0 * y0 / r4,
+            ],
+        )
+    }
+    #[inline]
+    fn powf(self, p: f64) -> Self {
+        let v = self.re.powf(p);
+        let d = p * self.re.powf(p - 1.0);
+        self.unary(v, d, (p - 1.0) * p * self.re.powf(p - 2.0))
+    }
+    #[inline]
+    fn powi(self, n: i32) -> Self {
+        let v = self.re.powi(n);
+        let nf = f64::from(n);
+        self.unary(
+            v,
+            nf * self.re.powi(n - 1),
+            nf * (nf - 1.0) * self.re.powi(n - 2),
+        )
+    }
+    #[inline]
+    fn chain(self, f: f64, df: f64, d2f: f64) -> Self {
+        self.unary(f, df, d2f)
+    }
+    #[inline]
+    fn chain2(self, other: Self, g: f64, d: [f64; 2], dd: [f64; 3]) -> Self {
+        let mut out = Self::constant(g);
+        let (lo, hi) = self.span(&other);
+        (out.lo, out.hi) = (lo, hi);
+        for i in lo..hi {
+            let (a, c) = (self.eps[i], other.eps[i]);
+            out.eps[i] = d[0] * a + d[1] * c;
+            let b = tri(N, i);
+            for j in i..hi {
+                let (aj, cj) = (self.eps[j], other.eps[j]);
+                out.hess[b + j] = d[0] * self.hess[b + j]
+                    + d[1] * other.hess[b + j]
+                    + dd[0] * a * aj
+                    + dd[1] * (a * cj + c * aj)
+                    + dd[2] * c * cj;
+            }
+        }
+        out
+    }
+}
+
+/// A [`Scalar`] that can be seeded as an independent variable (the dual number types).
+pub trait Seed: Scalar {
+    /// The `k`-th independent variable with value `re`.
+    fn seeded(re: f64, k: usize) -> Self;
+}
+
+impl<const N: usize> Seed for Dual<N> {
+    #[inline]
+    fn seeded(re: f64, k: usize) -> Self {
+        Self::variable(re, k)
+    }
+}
+
+impl<const N: usize, const T: usize> Seed for Dual2<N, T> {
+    #[inline]
+    fn seeded(re: f64, k: usize) -> Self {
+        Self::variable(re, k)
     }
 }
 
@@ -412,11 +754,65 @@ mod tests {
         let x = Dual::<2>::variable(2.0, 0);
         let y = Dual::<2>::variable(3.0, 1);
         // g(x) = x^3 via chain
-        let g = x.chain(8.0, 12.0);
+        let g = x.chain(8.0, 12.0, 12.0);
         assert_eq!(g.eps, [12.0, 0.0]);
         // h(x, y) = x*y via chain2
-        let h = x.chain2(y, 6.0, 3.0, 2.0);
+        let h = x.chain2(y, 6.0, [3.0, 2.0], [0.0, 1.0, 0.0]);
         assert_eq!(h.re, 6.0);
         assert_eq!(h.eps, [3.0, 2.0]);
+    }
+
+    /// Second derivatives of `f` against central differences of its exact dual gradient
+    /// (tolerance 1e-7: the truncation error of a 1e-5 step on O(1) third derivatives).
+    #[test]
+    fn val_dual2_hessian_matches_differences_of_the_gradient() {
+        let (x0, y0) = (0.7, 1.3);
+        let d = f(
+            Dual2::<2, 3>::variable(x0, 0),
+            Dual2::<2, 3>::variable(y0, 1),
+        );
+        let g1 = f(Dual::<2>::variable(x0, 0), Dual::<2>::variable(y0, 1));
+        assert!((d.re - f(x0, y0)).abs() < 1e-15);
+        assert!((d.eps[0] - g1.eps[0]).abs() < 1e-13 && (d.eps[1] - g1.eps[1]).abs() < 1e-13);
+        let h = 1e-5;
+        let grad = |x: f64, y: f64| f(Dual::<2>::variable(x, 0), Dual::<2>::variable(y, 1)).eps;
+        let (gxp, gxm) = (grad(x0 + h, y0), grad(x0 - h, y0));
+        let (gyp, gym) = (grad(x0, y0 + h), grad(x0, y0 - h));
+        for k in 0..2 {
+            let fx = (gxp[k] - gxm[k]) / (2.0 * h);
+            let fy = (gyp[k] - gym[k]) / (2.0 * h);
+            assert!(
+                (d.second(0, k) - fx).abs() < 1e-7,
+                "H[0][{k}] {} vs {fx}",
+                d.second(0, k)
+            );
+            assert!(
+                (d.second(1, k) - fy).abs() < 1e-7,
+                "H[1][{k}] {} vs {fy}",
+                d.second(1, k)
+            );
+        }
+    }
+
+    #[test]
+    fn dual2_chain_rules_apply_given_derivatives() {
+        let x = Dual2::<2, 3>::variable(2.0, 0);
+        let y = Dual2::<2, 3>::variable(3.0, 1);
+        // g(x) = x³ via chain: g'' = 6x = 12
+        let g = x.chain(8.0, 12.0, 12.0);
+        assert_eq!((g.eps, g.second(0, 0)), ([12.0, 0.0], 12.0));
+        // h(x, y) = x²y via chain2 of (x, y): ∂² = [2y, 2x, 0]
+        let h = x.chain2(y, 12.0, [12.0, 4.0], [6.0, 4.0, 0.0]);
+        assert_eq!(h.eps, [12.0, 4.0]);
+        assert_eq!(
+            [h.second(0, 0), h.second(0, 1), h.second(1, 0)],
+            [6.0, 4.0, 4.0]
+        );
+        // composition: (x·y)² has Hessian [[2y², 4xy], [4xy, 2x²]]
+        let p = (x * y).powi(2);
+        assert_eq!(
+            [p.second(0, 0), p.second(0, 1), p.second(1, 1)],
+            [18.0, 24.0, 8.0]
+        );
     }
 }

@@ -79,6 +79,11 @@ fn wrong_enum_value() {
         "[environment]\ngravity = \"flat\"\n",
         &["environment.gravity", "spherical", "j2j4"],
     );
+    config_error(
+        "hessian.toml",
+        "[solver]\nhessian = \"numeric\"\n",
+        &["solver.hessian", "exact", "finite_difference"],
+    );
 }
 
 #[test]

@@ -1,10 +1,13 @@
 //! The dynamics' exact Jacobians against central finite differences: random states, controls
 //! and altitudes 0–120 km, burning and coasting, including α = 0 exactly (u = −v̂), with a
-//! synthetic smooth lifting aerodynamic model and with the J2–J4 Earth.
+//! synthetic smooth lifting aerodynamic model and with the J2–J4 Earth; and their exact
+//! second derivatives (second-order dual numbers) against central differences of the exact
+//! Jacobians.
 
 use std::sync::Arc;
 
 use mecomap::aero::{AeroCoefficients, AeroModel};
+use mecomap::autodiff::Dual2;
 use mecomap::config::{Config, GravityKind};
 use mecomap::dynamics::{RecoveryDynamics, NX};
 use mecomap::earth::geodesy::GeoPoint;
@@ -23,6 +26,8 @@ impl AeroModel for Synthetic {
             cl_over_sin: -0.8 + 0.1 * m + 0.5 * (1.0 - c).powi(2),
             dcl_over_sin_dmach: 0.1,
             dcl_over_sin_dcos: -(1.0 - c),
+            d2cd: [-0.6 * t * (1.0 - t * t), 0.0, 0.0],
+            d2cl_over_sin: [0.0, 0.0, 1.0],
         }
     }
 }
@@ -131,6 +136,97 @@ fn check(
     Ok(())
 }
 
+/// The state of `check` at a random condition: (x, u).
+fn condition(
+    dynm: &RecoveryDynamics,
+    (lat, lon, h): (f64, f64, f64),
+    vdir: [f64; 3],
+    speed: f64,
+    mass: f64,
+    udir: [f64; 3],
+) -> ([f64; NX], [f64; 3]) {
+    let r = dynm.earth.geodesy.to_ecef(&GeoPoint {
+        latitude_deg: lat,
+        longitude_deg: lon,
+        altitude_m: h,
+    });
+    let v = unit(vdir);
+    let x = [
+        r[0],
+        r[1],
+        r[2],
+        v[0] * speed,
+        v[1] * speed,
+        v[2] * speed,
+        mass,
+    ];
+    (x, unit(udir))
+}
+
+/// ∂²ẋ_i/∂z_j∂z_k and the loads' second derivatives (z = [x, u, τ]) from one evaluation with
+/// `Dual2<11, 66>`, against central differences of the exact Jacobian: steps 1e-3 m, 1e-5 V,
+/// 1e-4 kg, 1e-6 for u and τ; tolerance 1e-4 relative to the larger of the two plus the
+/// differences' rounding (ε·|J|/h).
+fn check_hessian(
+    dynm: &RecoveryDynamics,
+    x: &[f64; NX],
+    u: &[f64; 3],
+    tau: f64,
+    burning: bool,
+) -> Result<(), TestCaseError> {
+    type D2 = Dual2<11, 66>;
+    let xd: [D2; NX] = std::array::from_fn(|i| D2::variable(x[i], i));
+    let ud: [D2; 3] = std::array::from_fn(|i| D2::variable(u[i], 7 + i));
+    let (f, s) = dynm.evaluate(&xd, &ud, D2::variable(tau, 10), burning);
+    let loads = [
+        s.dynamic_pressure_pa,
+        s.heat_flux_w_m2,
+        s.axial_load_g,
+        s.cos_alpha,
+    ];
+    let speed = (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt();
+    let z0: Vec<f64> = x.iter().chain(u.iter()).copied().chain([tau]).collect();
+    let lin_at = |z: &[f64]| {
+        let xs: [f64; NX] = z[..7].try_into().unwrap();
+        let us: [f64; 3] = z[7..10].try_into().unwrap();
+        dynm.jacobian(&xs, &us, z[10], burning)
+    };
+    for k in 0..11 {
+        let h = match k {
+            0..=2 => 1e-3,
+            3..=5 => 1e-5 * speed.max(1.0),
+            6 => 1e-4,
+            _ => 1e-6,
+        };
+        let (mut zp, mut zm) = (z0.clone(), z0.clone());
+        zp[k] += h;
+        zm[k] -= h;
+        let (lp, lm) = (lin_at(&zp), lin_at(&zm));
+        let rows = (0..NX)
+            .map(|i| (f[i], lp.jac[i], lm.jac[i], format!("f{i}")))
+            .chain((0..4).map(|i| {
+                (
+                    loads[i],
+                    lp.loads_jac[i],
+                    lm.loads_jac[i],
+                    format!("load{i}"),
+                )
+            }));
+        for (d2, jp, jm, name) in rows {
+            for j in 0..11 {
+                let fd = (jp[j] - jm[j]) / (2.0 * h);
+                let ad = d2.second(j, k);
+                let noise = 1e3 * f64::EPSILON * (jp[j].abs() + jm[j].abs() + 1e-12) / h;
+                prop_assert!(
+                    (fd - ad).abs() <= 1e-4 * ad.abs().max(fd.abs()) + noise,
+                    "d²{name}/dz{j}dz{k}: exact {ad:e}, differences {fd:e} (V={speed}, burning={burning})"
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
 fn dir() -> impl Strategy<Value = [f64; 3]> {
     prop::array::uniform3(-1.0f64..1.0).prop_filter("non-zero", |a| {
         a[0] * a[0] + a[1] * a[1] + a[2] * a[2] > 0.05
@@ -147,6 +243,17 @@ proptest! {
         udir in dir(), tau in 0.49f64..1.0, burning in any::<bool>(), j2j4 in any::<bool>(),
     ) {
         check(&dynamics(j2j4), lat, lon, h, vdir, speed, mass, Some(udir), tau, burning)?;
+    }
+
+    #[test]
+    fn val_second_derivatives_match_differences_of_the_jacobian(
+        lat in -60.0f64..60.0, lon in -180.0f64..180.0, h in 0.0f64..120e3,
+        vdir in dir(), speed in 2.0f64..2500.0, mass in 950.0f64..2000.0,
+        udir in dir(), tau in 0.49f64..1.0, burning in any::<bool>(), j2j4 in any::<bool>(),
+    ) {
+        let d = dynamics(j2j4);
+        let (x, u) = condition(&d, (lat, lon, h), vdir, speed, mass, udir);
+        check_hessian(&d, &x, &u, tau, burning)?;
     }
 
     #[test]

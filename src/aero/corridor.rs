@@ -187,10 +187,11 @@ impl TrimCorridor {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// `cos α_max(M)` (with the margin) and its derivative with respect to Mach.
-    pub fn cos_alpha_max(&self, mach: f64) -> (f64, f64) {
+    /// `cos α_max(M)` (with the margin) and its first and second derivatives with respect
+    /// to Mach.
+    pub fn cos_alpha_max(&self, mach: f64) -> (f64, f64, f64) {
         let v = self.cos_alpha_max.eval(mach, 0.0);
-        (v.value, v.d_dx)
+        (v.value, v.d_dx, v.d2_dx2)
     }
 
     /// α_max(M) of the interpolant, deg (with the margin).
@@ -308,7 +309,7 @@ mod tests {
     fn derivative_matches_central_differences_and_margin_narrows() {
         let c = TrimCorridor::built_in().unwrap();
         for m in [0.6, 1.03, 2.2, 3.7, 6.4] {
-            let (_, d) = c.cos_alpha_max(m);
+            let (_, d, _) = c.cos_alpha_max(m);
             let h = 1e-6;
             let fd = (c.cos_alpha_max(m + h).0 - c.cos_alpha_max(m - h).0) / (2.0 * h);
             assert!(

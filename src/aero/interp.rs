@@ -67,7 +67,9 @@ pub struct BicubicHermite {
     fxy: Vec<f64>,
 }
 
-/// Value and first partial derivatives of an interpolant.
+/// Value and first and second partial derivatives of an interpolant (the second derivatives
+/// are those of the cell's bicubic patch: exact for the interpolant, discontinuous across cell
+/// edges).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ValueGradient {
     /// f
@@ -76,6 +78,12 @@ pub struct ValueGradient {
     pub d_dx: f64,
     /// ∂f/∂y (zero where y is clamped)
     pub d_dy: f64,
+    /// ∂²f/∂x² (zero where x is clamped)
+    pub d2_dx2: f64,
+    /// ∂²f/∂x∂y (zero where x or y is clamped)
+    pub d2_dxdy: f64,
+    /// ∂²f/∂y² (zero where y is clamped)
+    pub d2_dy2: f64,
 }
 
 fn check_nodes(name: &str, v: &[f64]) -> Result<()> {
@@ -157,25 +165,24 @@ impl BicubicHermite {
         let mut v = 0.0;
         let mut vx = 0.0;
         let mut vy = 0.0;
+        let (mut vxx, mut vxy, mut vyy) = (0.0, 0.0, 0.0);
         for (a, ia) in [(0usize, i), (1, i + 1)] {
             for (b, jb) in [(0usize, j), (1, j + 1)] {
                 let k = ia * ny + jb;
+                // (coefficient, x basis, y basis): value, derivative, second derivative
                 let coeffs = [
-                    (self.f[k], bx.h0[a], by.h0[b], bx.d0[a], by.d0[b]),
-                    (self.fx[k] * hx, bx.h1[a], by.h0[b], bx.d1[a], by.d0[b]),
-                    (self.fy[k] * hy, bx.h0[a], by.h1[b], bx.d0[a], by.d1[b]),
-                    (
-                        self.fxy[k] * hx * hy,
-                        bx.h1[a],
-                        by.h1[b],
-                        bx.d1[a],
-                        by.d1[b],
-                    ),
+                    (self.f[k], bx.of(0, a), by.of(0, b)),
+                    (self.fx[k] * hx, bx.of(1, a), by.of(0, b)),
+                    (self.fy[k] * hy, bx.of(0, a), by.of(1, b)),
+                    (self.fxy[k] * hx * hy, bx.of(1, a), by.of(1, b)),
                 ];
-                for (c, px, py, dpx, dpy) in coeffs {
+                for (c, (px, dpx, ddpx), (py, dpy, ddpy)) in coeffs {
                     v += c * px * py;
                     vx += c * dpx * py;
                     vy += c * px * dpy;
+                    vxx += c * ddpx * py;
+                    vxy += c * dpx * dpy;
+                    vyy += c * px * ddpy;
                 }
             }
         }
@@ -183,6 +190,9 @@ impl BicubicHermite {
             value: v,
             d_dx: if cx { 0.0 } else { vx / hx },
             d_dy: if cy { 0.0 } else { vy / hy },
+            d2_dx2: if cx { 0.0 } else { vxx / (hx * hx) },
+            d2_dxdy: if cx || cy { 0.0 } else { vxy / (hx * hy) },
+            d2_dy2: if cy { 0.0 } else { vyy / (hy * hy) },
         }
     }
 }
@@ -203,12 +213,27 @@ fn locate(axis: &[f64], x: f64) -> (usize, f64, f64, bool) {
 }
 
 /// Cubic Hermite basis at the two ends of the unit cell: `h0[a]` weights the value at end a,
-/// `h1[a]` the (scaled) slope; `d0`, `d1` their derivatives with respect to the local coordinate.
+/// `h1[a]` the (scaled) slope; `d0`, `d1` their derivatives with respect to the local coordinate
+/// and `s0`, `s1` their second derivatives.
 struct Basis {
     h0: [f64; 2],
     h1: [f64; 2],
     d0: [f64; 2],
     d1: [f64; 2],
+    s0: [f64; 2],
+    s1: [f64; 2],
+}
+
+impl Basis {
+    /// (value, derivative, second derivative) of the value (`kind` 0) or slope (1) function
+    /// of end `a`.
+    fn of(&self, kind: usize, a: usize) -> (f64, f64, f64) {
+        if kind == 0 {
+            (self.h0[a], self.d0[a], self.s0[a])
+        } else {
+            (self.h1[a], self.d1[a], self.s1[a])
+        }
+    }
 }
 
 fn basis(t: f64) -> Basis {
@@ -219,6 +244,8 @@ fn basis(t: f64) -> Basis {
         h1: [t3 - 2.0 * t2 + t, t3 - t2],
         d0: [6.0 * t2 - 6.0 * t, -6.0 * t2 + 6.0 * t],
         d1: [3.0 * t2 - 4.0 * t + 1.0, 3.0 * t2 - 2.0 * t],
+        s0: [12.0 * t - 6.0, -12.0 * t + 6.0],
+        s1: [6.0 * t - 4.0, 6.0 * t - 2.0],
     }
 }
 
@@ -254,6 +281,44 @@ mod tests {
         // Clamping: value held, derivative zero in the clamped direction.
         let r = it.eval(5.0, 0.1);
         assert!((r.value - f(3.0, 0.1)).abs() < 1e-12 && r.d_dx == 0.0);
+    }
+
+    /// Second derivatives against central differences of the exact first derivatives inside
+    /// cells (step 1e-6 of a unit-size cell; tolerance 1e-6 absolute on O(1) curvatures).
+    #[test]
+    fn val_second_derivatives_match_differences_of_the_gradient() {
+        let x = [0.0, 0.5, 2.0, 3.0];
+        let y = [-1.0, 0.0, 0.2, 1.0, 4.0];
+        let f = |a: f64, b: f64| (a * b).sin() + 0.3 * a * a * b - (0.5 * b).exp();
+        let vals: Vec<f64> = x
+            .iter()
+            .flat_map(|&a| y.iter().map(move |&b| f(a, b)))
+            .collect();
+        let it = BicubicHermite::new(&x, &y, &vals).unwrap();
+        let h = 1e-6;
+        for (a, b) in [(0.1, 0.1), (1.7, 3.3), (2.6, -0.5), (0.3, 0.6)] {
+            let r = it.eval(a, b);
+            let (xp, xm) = (it.eval(a + h, b), it.eval(a - h, b));
+            let (yp, ym) = (it.eval(a, b + h), it.eval(a, b - h));
+            let cases = [
+                (r.d2_dx2, (xp.d_dx - xm.d_dx) / (2.0 * h)),
+                (r.d2_dxdy, (xp.d_dy - xm.d_dy) / (2.0 * h)),
+                (r.d2_dxdy, (yp.d_dx - ym.d_dx) / (2.0 * h)),
+                (r.d2_dy2, (yp.d_dy - ym.d_dy) / (2.0 * h)),
+            ];
+            for (k, (an, fd)) in cases.into_iter().enumerate() {
+                assert!((an - fd).abs() < 1e-6, "({a}, {b}) case {k}: {an} vs {fd}");
+            }
+        }
+        // bilinear data: zero pure second derivatives, the cross term exact
+        let g = |a: f64, b: f64| 1.0 + 2.0 * a - 0.5 * b + 0.25 * a * b;
+        let vals: Vec<f64> = x
+            .iter()
+            .flat_map(|&a| y.iter().map(move |&b| g(a, b)))
+            .collect();
+        let r = BicubicHermite::new(&x, &y, &vals).unwrap().eval(1.7, 3.3);
+        assert!(r.d2_dx2.abs() < 1e-12 && r.d2_dy2.abs() < 1e-12);
+        assert!((r.d2_dxdy - 0.25).abs() < 1e-12);
     }
 
     #[test]

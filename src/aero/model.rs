@@ -45,6 +45,10 @@ pub struct AeroCoefficients {
     pub dcl_over_sin_dmach: f64,
     /// ∂(C_L/sin α)/∂(cos α).
     pub dcl_over_sin_dcos: f64,
+    /// Second derivatives of C_D: `[∂²/∂M², ∂²/∂M∂(cos α), ∂²/∂(cos α)²]`.
+    pub d2cd: [f64; 3],
+    /// Second derivatives of C_L/sin α, same order.
+    pub d2cl_over_sin: [f64; 3],
 }
 
 /// An aerodynamic model of the trimmed vehicle for the dynamics.
@@ -290,6 +294,9 @@ impl AeroModel for TrimmedAero {
             cl_over_sin: g.value,
             dcl_over_sin_dmach: g.d_dx,
             dcl_over_sin_dcos: -g.d_dy,
+            // s = 1 − cos α: ∂/∂cos = −∂/∂s, ∂²/∂cos² = ∂²/∂s²
+            d2cd: [cd.d2_dx2, -cd.d2_dxdy, cd.d2_dy2],
+            d2cl_over_sin: [g.d2_dx2, -g.d2_dxdy, g.d2_dy2],
         }
     }
 }

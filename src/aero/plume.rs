@@ -68,13 +68,23 @@ impl PlumeInteraction {
 
     /// `(k, dk/dC_T)` at `thrust_coefficient`.
     pub fn factor_and_derivative(&self, thrust_coefficient: f64) -> (f64, f64) {
+        let (k, dk, _) = self.factor_and_derivatives(thrust_coefficient);
+        (k, dk)
+    }
+
+    /// The factor and its first and second derivatives with respect to `C_T`
+    /// (`dk/dC_T = −(1 − k_min)/C_T0 · e`, `d²k/dC_T² = (1 − k_min)/C_T0² · e`,
+    /// `e = exp(−C_T/C_T0)`; zero for `C_T ≤ 0`).
+    pub fn factor_and_derivatives(&self, thrust_coefficient: f64) -> (f64, f64, f64) {
         if thrust_coefficient <= 0.0 {
-            return (1.0, 0.0);
+            return (1.0, 0.0, 0.0);
         }
         let e = (-thrust_coefficient / self.ct0).exp();
+        let w = (1.0 - self.k_min) / self.ct0;
         (
             self.k_min + (1.0 - self.k_min) * e,
-            -(1.0 - self.k_min) / self.ct0 * e,
+            -w * e,
+            w / self.ct0 * e,
         )
     }
 

@@ -135,7 +135,8 @@ fn layer_pressure(p_b: f64, t_b: f64, lapse: f64, dh: f64) -> f64 {
     }
 }
 
-/// Geopotential altitude H (m') and dH/dZ at geometric altitude `z_m` (eq. 18).
+/// Geopotential altitude H (m') and dH/dZ at geometric altitude `z_m` (eq. 18); its second
+/// derivative is d²H/dZ² = −2 (dH/dZ) / (r0 + Z).
 pub(super) fn geopotential(z_m: f64) -> (f64, f64) {
     let f = R0_M / (R0_M + z_m);
     (z_m * f, f * f)
@@ -143,6 +144,13 @@ pub(super) fn geopotential(z_m: f64) -> (f64, f64) {
 
 /// Cubic Hermite value and derivative on an interval of length `h` at fraction `t`.
 pub(super) fn hermite(t: f64, h: f64, y0: f64, m0: f64, y1: f64, m1: f64) -> (f64, f64) {
+    let (value, slope, _) = hermite2(t, h, y0, m0, y1, m1);
+    (value, slope)
+}
+
+/// Cubic Hermite value, first and second derivative on an interval of length `h` at
+/// fraction `t`.
+pub(super) fn hermite2(t: f64, h: f64, y0: f64, m0: f64, y1: f64, m1: f64) -> (f64, f64, f64) {
     let t2 = t * t;
     let t3 = t2 * t;
     let value = (2.0 * t3 - 3.0 * t2 + 1.0) * y0
@@ -152,7 +160,9 @@ pub(super) fn hermite(t: f64, h: f64, y0: f64, m0: f64, y1: f64, m1: f64) -> (f6
     let slope = ((6.0 * t2 - 6.0 * t) * (y0 - y1)) / h
         + (3.0 * t2 - 4.0 * t + 1.0) * m0
         + (3.0 * t2 - 2.0 * t) * m1;
-    (value, slope)
+    let curvature = ((12.0 * t - 6.0) * (y0 - y1)) / (h * h)
+        + ((6.0 * t - 4.0) * m0 + (6.0 * t - 2.0) * m1) / h;
+    (value, slope, curvature)
 }
 
 /// Index of the layer containing geopotential altitude `h` (layer 0 below sea level, layer 6
@@ -178,6 +188,13 @@ pub(super) fn sample(z_m: f64) -> AtmosphereSample {
     let dtm_dz = lapse * dh_dz;
     let dlnp_dz = -hydrostatic_constant() * dh_dz / tm;
     let dlnrho_dz = dlnp_dz - dtm_dz / tm;
+    // second derivatives: d²H/dZ² = −2 (dH/dZ)/(r0 + Z), T_M'' = L H'', and of the logarithms
+    let d2h_dz2 = -2.0 * dh_dz / (R0_M + z_m);
+    let d2tm_dz2 = lapse * d2h_dz2;
+    let d2lnp_dz2 = -hydrostatic_constant() * (d2h_dz2 * tm - dh_dz * dtm_dz) / (tm * tm);
+    let d2lntm_dz2 = (d2tm_dz2 * tm - dtm_dz * dtm_dz) / (tm * tm);
+    let d2lnrho_dz2 = d2lnp_dz2 - d2lntm_dz2;
+    let dlna_dz = 0.5 * dtm_dz / tm;
 
     let (ratio, dratio_dz) = tab.molecular_weight_ratio(z_m);
     AtmosphereSample {
@@ -189,7 +206,10 @@ pub(super) fn sample(z_m: f64) -> AtmosphereSample {
         dtemperature_dh: dtm_dz * ratio + tm * dratio_dz,
         dpressure_dh: p * dlnp_dz,
         ddensity_dh: rho * dlnrho_dz,
-        dspeed_of_sound_dh: 0.5 * a * dtm_dz / tm,
+        dspeed_of_sound_dh: a * dlna_dz,
+        d2pressure_dh2: p * (dlnp_dz * dlnp_dz + d2lnp_dz2),
+        d2density_dh2: rho * (dlnrho_dz * dlnrho_dz + d2lnrho_dz2),
+        d2speed_of_sound_dh2: a * (dlna_dz * dlna_dz + 0.5 * d2lntm_dz2),
     }
 }
 

@@ -50,7 +50,7 @@
 
 use std::sync::OnceLock;
 
-use super::lower::hermite;
+use super::lower::hermite2;
 use super::{AtmosphereSample, AVOGADRO_PER_KMOL, BOLTZMANN_J_K, G0_M_S2, R_STAR_J_KMOL_K, T7_K};
 
 /// Kinetic temperature at 110 km, K (T9).
@@ -440,8 +440,8 @@ pub(super) fn sample(z_m: f64) -> AtmosphereSample {
     let t = x - k as f64;
     let (a, b) = (&tab.nodes[k], &tab.nodes[k + 1]);
     let h_m = NODE_STEP_KM * 1000.0;
-    let (ln_p, dln_p) = hermite(t, h_m, a.ln_p, a.dln_p, b.ln_p, b.dln_p);
-    let (ln_rho, dln_rho) = hermite(t, h_m, a.ln_rho, a.dln_rho, b.ln_rho, b.dln_rho);
+    let (ln_p, dln_p, d2ln_p) = hermite2(t, h_m, a.ln_p, a.dln_p, b.ln_p, b.dln_p);
+    let (ln_rho, dln_rho, d2ln_rho) = hermite2(t, h_m, a.ln_rho, a.dln_rho, b.ln_rho, b.dln_rho);
     let (temp, dtemp_km) = temperature(&tab.ellipse, z_km);
     let p = ln_p.exp();
     let rho = ln_rho.exp();
@@ -455,6 +455,9 @@ pub(super) fn sample(z_m: f64) -> AtmosphereSample {
         dpressure_dh: p * dln_p,
         ddensity_dh: rho * dln_rho,
         dspeed_of_sound_dh: 0.0,
+        d2pressure_dh2: p * (dln_p * dln_p + d2ln_p),
+        d2density_dh2: rho * (dln_rho * dln_rho + d2ln_rho),
+        d2speed_of_sound_dh2: 0.0,
     }
 }
 
@@ -476,6 +479,9 @@ pub(super) fn extrapolate(z_m: f64) -> AtmosphereSample {
         dpressure_dh: p * top.dln_p,
         ddensity_dh: rho * top.dln_rho,
         dspeed_of_sound_dh: 0.0,
+        d2pressure_dh2: p * top.dln_p * top.dln_p,
+        d2density_dh2: rho * top.dln_rho * top.dln_rho,
+        d2speed_of_sound_dh2: 0.0,
     }
 }
 

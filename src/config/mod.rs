@@ -626,6 +626,10 @@ pub struct SolverConfig {
     /// NLP method: `sqp` (trust-region Sℓ1QP, clarabel subproblems) or `interior_point`
     /// (primal-dual interior point with a filter line search).
     pub method: NlpMethodChoice,
+    /// Second derivatives of the dynamics and path constraints in the Hessian of the
+    /// Lagrangian: `exact` (default: second-order dual numbers) or `finite_difference`
+    /// (forward differences of the exact Jacobians).
+    pub hessian: HessianChoice,
     /// Polishing pass after the batch: each sample is re-solved warm-started from this many of
     /// its nearest solved neighbours and the better optimum kept (0: no polishing).
     pub polish_neighbours: u32,
@@ -647,6 +651,18 @@ pub enum StructureChoice {
     WithEntryBurn,
     /// Only the structure without an entry burn.
     WithoutEntryBurn,
+}
+
+/// `solver.hessian`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum HessianChoice {
+    /// Exact second derivatives (second-order dual numbers through the models, the tables'
+    /// second derivatives).
+    #[default]
+    Exact,
+    /// Forward differences of the exact Jacobians, one per variable of a point.
+    FiniteDifference,
 }
 
 /// `solver.method`.
@@ -677,6 +693,7 @@ impl Default for SolverConfig {
             structure: StructureChoice::Auto,
             attitude_regularisation: 1e-3,
             method: NlpMethodChoice::InteriorPoint,
+            hessian: HessianChoice::Exact,
             polish_neighbours: 0,
             warm_start_tree: true,
         }

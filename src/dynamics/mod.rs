@@ -138,9 +138,13 @@ impl RecoveryDynamics {
         let m = x[6];
         let h = self.earth.altitude(&r);
         let atm = atmosphere::us76(h.re());
-        let rho = h.chain(atm.density_kg_m3, atm.ddensity_dh);
-        let p_atm = h.chain(atm.pressure_pa, atm.dpressure_dh);
-        let a_snd = h.chain(atm.speed_of_sound_m_s, atm.dspeed_of_sound_dh);
+        let rho = h.chain(atm.density_kg_m3, atm.ddensity_dh, atm.d2density_dh2);
+        let p_atm = h.chain(atm.pressure_pa, atm.dpressure_dh, atm.d2pressure_dh2);
+        let a_snd = h.chain(
+            atm.speed_of_sound_m_s,
+            atm.dspeed_of_sound_dh,
+            atm.d2speed_of_sound_dh2,
+        );
         let speed = (vec3::dot(&v, &v) + SPEED_EPS_M_S * SPEED_EPS_M_S).sqrt();
         let vhat = vec3::scale(&v, S::cst(1.0) / speed);
         let un = vec3::norm(u);
@@ -162,19 +166,20 @@ impl RecoveryDynamics {
         let mut a_aero = [S::cst(0.0); 3];
         if let Some(model) = &self.aero {
             let c = model.coefficients(mach.re(), cos_alpha.re());
-            let cd = mach.chain2(cos_alpha, c.cd, c.dcd_dmach, c.dcd_dcos) * self.drag_scale;
+            let cd =
+                mach.chain2(cos_alpha, c.cd, [c.dcd_dmach, c.dcd_dcos], c.d2cd) * self.drag_scale;
             let cls = mach.chain2(
                 cos_alpha,
                 c.cl_over_sin,
-                c.dcl_over_sin_dmach,
-                c.dcl_over_sin_dcos,
+                [c.dcl_over_sin_dmach, c.dcl_over_sin_dcos],
+                c.d2cl_over_sin,
             );
             let k_lift = vec3::sub(&uhat, &vec3::scale(&vhat, udotv));
             let kp = if burning {
                 // C_T = F/(qS); the tiny offset keeps it finite (→ k_min) at q = 0.
                 let ct = thrust / (qs + 1e-9);
-                let (k, dk) = self.plume.factor_and_derivative(ct.re());
-                ct.chain(k, dk)
+                let (k, dk, d2k) = self.plume.factor_and_derivatives(ct.re());
+                ct.chain(k, dk, d2k)
             } else {
                 S::cst(1.0)
             };

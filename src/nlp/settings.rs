@@ -80,6 +80,10 @@ pub struct SqpSettings {
     pub deadline: Option<std::time::Instant>,
     /// The NLP solver used by [`crate::ocp::solve`]. Default [`NlpMethod::Sqp`].
     pub method: NlpMethod,
+    /// [`crate::ocp::solve`] uses the exact second derivatives of the dynamics and path
+    /// constraints where the problem supplies them; false: forward differences of the exact
+    /// Jacobians. Default true.
+    pub exact_hessian: bool,
     /// The starting point is the solution of a nearby problem (a warm start): the
     /// interior-point method then starts with a small barrier parameter (μ₀ = 1e-4) and small
     /// bound pushes (1e-5) instead of its cold-start defaults, so it does not leave the
@@ -123,6 +127,7 @@ impl Default for SqpSettings {
             verbose: false,
             deadline: None,
             method: NlpMethod::Sqp,
+            exact_hessian: true,
             warm_start: false,
             central_bound_multipliers: false,
             warm_start_mu: 1e-4,

@@ -62,12 +62,16 @@ const WARM_DUAL_MU_MIN: f64 = 1e-5;
 /// The NLP solver is chosen by `settings.method`; the interior-point method takes the
 /// iteration limit, `tol_optimality` (its scaled KKT tolerance), `tol_feasibility`, the
 /// acceptable level (`acceptable_tol`, `acceptable_iterations`), `verbose` and `deadline` from
-/// `settings`, the rest of its settings at their defaults. With
+/// `settings`, the rest of its settings at their defaults; `settings.exact_hessian` chooses
+/// the transcription's second derivatives. With
 /// `settings.warm_start` it starts from a small barrier (μ₀ = 1e-4, bound pushes 1e-5), and
 /// from the guess's multipliers when they fit the transcription (a primal-dual warm start,
 /// μ₀ = the barrier they belong to, at least 1e-5).
 pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpSolution> {
     let mut tr = Transcription::new(ocp)?;
+    tr.set_finite_difference_hessian(
+        (!settings.exact_hessian).then_some(transcription::HESSIAN_FD_STEP),
+    );
     let x0 = tr.initial_point(guess)?;
     let sol = match settings.method {
         NlpMethod::Sqp => SqpSolver::new(settings.clone()).solve(&mut tr, &x0)?,

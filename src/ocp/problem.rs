@@ -69,6 +69,36 @@ pub trait PhaseDynamics: Sync + Send {
         let np = self.num_path();
         (vec![true; np * self.nx()], vec![true; np * self.nu()])
     }
+    /// f(x, u), the path constraints and both Jacobians in one call (the transcription's
+    /// evaluation at a point); default: [`PhaseDynamics::eval`], then [`PhaseDynamics::path`]
+    /// when there are path constraints.
+    fn eval_with_path(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        (f, dfdx, dfdu): (&mut [f64], &mut [f64], &mut [f64]),
+        (c, dcdx, dcdu): (&mut [f64], &mut [f64], &mut [f64]),
+    ) -> Result<(), EvalError> {
+        self.eval(x, u, f, dfdx, dfdu)?;
+        if self.num_path() > 0 {
+            self.path(x, u, c, dcdx, dcdu)?;
+        }
+        Ok(())
+    }
+    /// The exact Hessian over z = (x, u) of `Σ_i w_i f_i(x, u) + Σ_i μ_i c_i(x, u)` (`w` of
+    /// length nx, `mu` of length np), dense row-major (nx + nu)² into `out`; returns
+    /// `Ok(false)` when the dynamics do not supply second derivatives (the default), and the
+    /// transcription then differences the exact Jacobians.
+    fn lagrangian_hessian(
+        &self,
+        _x: &[f64],
+        _u: &[f64],
+        _w: &[f64],
+        _mu: &[f64],
+        _out: &mut [f64],
+    ) -> Result<bool, EvalError> {
+        Ok(false)
+    }
 }
 
 /// A variable an event function may depend on.

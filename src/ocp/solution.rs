@@ -136,6 +136,14 @@ pub struct OcpSolution {
 }
 
 impl OcpSolution {
+    /// This solution with the iterations and statistics of an `earlier` solve added: a
+    /// restart's or a fallback's result carries the cost of what came before it.
+    pub fn after(mut self, earlier: &OcpSolution) -> Self {
+        self.iterations += earlier.iterations;
+        self.stats.add(&earlier.stats);
+        self
+    }
+
     /// A guess reproducing this solution (warm start, possibly on another mesh).
     pub fn to_guess(&self) -> OcpGuess {
         OcpGuess {

@@ -14,8 +14,10 @@
 //! of (x_k, f_k, x_{k+1}, f_{k+1}) and the control the quadratic through (u_k, u_m, u_{k+1}).
 //! The sparsity pattern is built once per problem shape. The Hessian of the Lagrangian is
 //! supplied block-wise: one block per collocation point over (x_j, u_j, T) — the defects are
-//! linear except in the terms T·f(x_j, u_j) — from forward differences of the exact Jacobians,
-//! one block per event function and the (convex) regulariser blocks.
+//! linear except in the terms T·f(x_j, u_j) — exact where the dynamics supply second
+//! derivatives ([`super::PhaseDynamics::lagrangian_hessian`]), else from forward differences of
+//! the exact Jacobians; one block per event function (differenced) and the (convex) regulariser
+//! blocks.
 //!
 //! Optional interior path points ([`super::Phase::path_interior_fractions`]): at a fraction θ
 //! of segment k the state and control are the quadratic Lagrange interpolants through the
@@ -23,7 +25,8 @@
 //! w₀ = (1 − θ)(1 − 2θ), w_m = 4θ(1 − θ), w₁ = θ(2θ − 1) (likewise u), and the path constraint
 //! c(x(θ), u(θ)) is bounded like at the collocation points. Its Jacobian is w_a ∂c at each of
 //! the three points and its Hessian block over the three points' (x, u) is
-//! (w wᵀ) ⊗ ∇²(μ·c), ∇² by forward differences of the exact path Jacobian.
+//! (w wᵀ) ⊗ ∇²(μ·c), ∇² exact or by forward differences of the exact path Jacobian, as at the
+//! collocation points.
 
 // Index loops mirror the equations (several arrays indexed together).
 #![allow(clippy::needless_range_loop)]
@@ -115,6 +118,9 @@ pub struct Transcription<'a> {
     ev_jac: Vec<Vec<f64>>,
     obj_out: f64,
     obj_jac: Vec<f64>,
+    /// Difference the exact Jacobians for the point Hessians with this step of the scaled
+    /// variables even where the dynamics supply exact second derivatives.
+    fd_hessian: Option<f64>,
 }
 
 fn check_len(what: String, v: usize, expected: usize) -> Result<()> {
@@ -428,6 +434,7 @@ impl<'a> Transcription<'a> {
             ev_jac: Vec::new(),
             obj_out: 0.0,
             obj_jac: Vec::new(),
+            fd_hessian: None,
         };
         let mut events = Vec::new();
         for (e, ev) in ocp.events.iter().enumerate() {
@@ -466,6 +473,42 @@ impl<'a> Transcription<'a> {
         tr.structure = st;
         tr.shapes = tr.hessian_shapes();
         Ok(tr)
+    }
+
+    /// `Some(step)`: forward differences of the exact Jacobians, with `step` of the scaled
+    /// variables, for the collocation and interior path points' Hessian blocks even where the
+    /// dynamics supply exact second derivatives
+    /// ([`super::PhaseDynamics::lagrangian_hessian`]); `None` (the default): exact where
+    /// supplied, else differences with [`HESSIAN_FD_STEP`].
+    pub fn set_finite_difference_hessian(&mut self, step: Option<f64>) {
+        self.fd_hessian = step;
+    }
+
+    /// The exact Hessian of `w·f + μ·c` at the physical point (`xs`, `us`) of phase `p`,
+    /// scaled to the solver's variables (`sc`), into `out` (nv × nv); `false` when the
+    /// dynamics do not supply it or differences are requested.
+    fn exact_point_hessian(
+        &self,
+        p: usize,
+        (xs, us): (&[f64], &[f64]),
+        (w, mu): (&[f64], &[f64]),
+        sc: &[f64],
+        out: &mut [f64],
+    ) -> std::result::Result<bool, EvalError> {
+        if self.fd_hessian.is_some()
+            || !self.ocp.phases[p]
+                .dynamics
+                .lagrangian_hessian(xs, us, w, mu, out)?
+        {
+            return Ok(false);
+        }
+        let nv = sc.len();
+        for q in 0..nv {
+            for r in 0..nv {
+                out[q * nv + r] *= sc[q] * sc[r];
+            }
+        }
+        Ok(true)
     }
 
     /// The shapes of the Hessian blocks, in the order [`Nlp::hessian`] fills them: one per
@@ -615,11 +658,9 @@ impl<'a> Transcription<'a> {
         ca: &mut [f64],
         cb: &mut [f64],
     ) -> std::result::Result<(), EvalError> {
-        let d = &self.ocp.phases[p].dynamics;
-        d.eval(xs, us, f, a, b)?;
-        if self.layout[p].np > 0 {
-            d.path(xs, us, c, ca, cb)?;
-        }
+        self.ocp.phases[p]
+            .dynamics
+            .eval_with_path(xs, us, (f, a, b), (c, ca, cb))?;
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if !(finite(f) && finite(a) && finite(b) && finite(c) && finite(ca) && finite(cb)) {
             return Err(EvalError::new(format!(
@@ -1197,7 +1238,9 @@ impl<'a> Transcription<'a> {
 
 /// Forward-difference step of the Hessian blocks (collocation points, interior path points,
 /// event functions), relative to each variable's scale.
-const HESSIAN_FD_STEP: f64 = 1e-6;
+/// Forward-difference step of the Hessian blocks differenced from the exact Jacobians, in
+/// scaled variables.
+pub const HESSIAN_FD_STEP: f64 = 1e-6;
 
 /// Evaluates `f` at the point (`xs`, `us`) with variable `q` of the concatenated (x, u) moved
 /// by `step`, and moves it back.
@@ -1297,8 +1340,9 @@ impl Transcription<'_> {
     /// The Hessian blocks of phase `p`'s collocation points, from block `bi` on; returns the
     /// index after them. Block j is over (x_j, u_j, T): the Lagrangian term of point j is
     /// T·Σ_i w_i f_i(x_j, u_j) + μ_j·c(x_j, u_j), with w_i the defect multipliers times the
-    /// Hermite–Simpson weights; its (x, u) block is the forward difference of the exact
-    /// gradients (one Jacobian evaluation per variable), its T column the gradient of w·f.
+    /// Hermite–Simpson weights; its (x, u) block is exact where the dynamics supply it, else
+    /// the forward difference of the exact gradients (one Jacobian evaluation per variable);
+    /// its T column is the gradient of w·f.
     fn point_hessian_blocks(
         &self,
         p: usize,
@@ -1307,7 +1351,7 @@ impl Transcription<'_> {
         blocks: &mut [Vec<f64>],
         mut bi: usize,
     ) -> std::result::Result<usize, EvalError> {
-        let delta = HESSIAN_FD_STEP;
+        let delta = self.fd_hessian.unwrap_or(HESSIAN_FD_STEP);
         let l = &self.layout[p];
         let ph = &self.ocp.phases[p];
         let (nx, nu, np, nv) = (l.nx, l.nu, l.np, l.nv);
@@ -1340,6 +1384,7 @@ impl Transcription<'_> {
         let d = &self.data[p];
         let (mut gf0, mut gc0) = (vec![0.0; nv], vec![0.0; nv]);
         let (mut gf1, mut gc1) = (vec![0.0; nv], vec![0.0; nv]);
+        let (mut tw, mut hz) = (vec![0.0; nx], vec![0.0; nv * nv]);
         for j in 0..l.npts {
             let blk = &mut blocks[bi];
             bi += 1;
@@ -1366,6 +1411,13 @@ impl Transcription<'_> {
             }
             self.phys_state(p, x, j, &mut xs);
             self.phys_control(p, x, j, &mut us);
+            tw.iter_mut().zip(wj).for_each(|(a, b)| *a = t * b);
+            if self.exact_point_hessian(p, (&xs, &us), (&tw, mj), &sc, &mut hz)? {
+                for q in 0..nv {
+                    blk[q * k..q * k + nv].copy_from_slice(&hz[q * nv..(q + 1) * nv]);
+                }
+                continue;
+            }
             for q in 0..nv {
                 perturbed(&mut xs, &mut us, q, delta * sc[q], |xs, us| {
                     self.eval_point(p, xs, us, &mut f, &mut a, &mut b, &mut c, &mut ca, &mut cb)
@@ -1382,7 +1434,7 @@ impl Transcription<'_> {
 
     /// The Hessian blocks of phase `p`'s interior path points, from block `bi` on; returns the
     /// index after them. The block of a point at weights w over its segment's three points is
-    /// (w wᵀ) ⊗ ∇²(μ·c), ∇² the forward difference of the exact path Jacobian.
+    /// (w wᵀ) ⊗ ∇²(μ·c), ∇² exact or the forward difference of the exact path Jacobian.
     fn interior_hessian_blocks(
         &self,
         p: usize,
@@ -1391,7 +1443,7 @@ impl Transcription<'_> {
         blocks: &mut [Vec<f64>],
         mut bi: usize,
     ) -> std::result::Result<usize, EvalError> {
-        let delta = HESSIAN_FD_STEP;
+        let delta = self.fd_hessian.unwrap_or(HESSIAN_FD_STEP);
         let l = &self.layout[p];
         let ph = &self.ocp.phases[p];
         let (nx, nu, np, nv) = (l.nx, l.nu, l.np, l.nv);
@@ -1430,13 +1482,15 @@ impl Transcription<'_> {
                 (&mut gf0, &mut gc0),
             );
             self.interpolated_point(p, x, *seg, wq, &mut xs, &mut us);
-            for q in 0..nv {
-                perturbed(&mut xs, &mut us, q, delta * sc[q], |xs, us| {
-                    self.eval_path(p, xs, us, &mut c, &mut ca, &mut cb)
-                })?;
-                grad.of((&a, &b), (&ca, &cb), &zero_w, &mq, (&mut gf1, &mut gc1));
-                for r2 in 0..nv {
-                    hq[q * nv + r2] = (gc1[r2] - gc0[r2]) / delta;
+            if !self.exact_point_hessian(p, (&xs, &us), (&zero_w, &mq), &sc, &mut hq)? {
+                for q in 0..nv {
+                    perturbed(&mut xs, &mut us, q, delta * sc[q], |xs, us| {
+                        self.eval_path(p, xs, us, &mut c, &mut ca, &mut cb)
+                    })?;
+                    grad.of((&a, &b), (&ca, &cb), &zero_w, &mq, (&mut gf1, &mut gc1));
+                    for r2 in 0..nv {
+                        hq[q * nv + r2] = (gc1[r2] - gc0[r2]) / delta;
+                    }
                 }
             }
             let kk = 3 * nv;

@@ -293,6 +293,62 @@ mod tests {
         }
     }
 
+    /// The transcription's Hessian blocks with the exact second derivatives against those
+    /// from forward differences of the exact Jacobians, on the DRL problem with its entry burn
+    /// and its interior path points, at the guidance-law guess with multipliers of O(1): the
+    /// scaling, the T·w weights and the block layout of the exact path. The differences'
+    /// error is first order in the step: the worst entry's, relative to max(1, |H_ij|), must
+    /// be below 5e-4 at a step of 1e-7 of the scaled variables and shrink at least fivefold
+    /// from a step of 1e-6 (there it is about 3e-3, in the aerodynamic coast's velocity and
+    /// attitude entries).
+    #[test]
+    fn val_exact_transcription_hessian_matches_differences() {
+        use crate::nlp::Nlp;
+        let (cfg, dynm, x0) = setup();
+        let opts = DrlOptions::from_config(&cfg);
+        let guided = propagate_guidance(&dynm, &x0, &opts.guidance).unwrap();
+        let prob = build_drl(&cfg, &dynm, &x0, &guided, Structure::WithEntryBurn, &opts);
+        let mut tr = Transcription::new(&prob.ocp).unwrap();
+        let z = tr.initial_point(&prob.guess).unwrap();
+        let lambda: Vec<f64> = (0..tr.num_constraints())
+            .map(|i| (1.7 * i as f64).sin())
+            .collect();
+        let shapes = tr.hessian_structure();
+        let mut blocks_with = |step: Option<f64>| {
+            let mut b: Vec<Vec<f64>> = shapes
+                .iter()
+                .map(|s| vec![0.0; s.vars.len() * s.vars.len()])
+                .collect();
+            tr.set_finite_difference_hessian(step);
+            tr.hessian(&z, 1.0, &lambda, &mut b).unwrap();
+            b
+        };
+        let exact = blocks_with(None);
+        let worst = |fd: &[Vec<f64>]| {
+            exact
+                .iter()
+                .flatten()
+                .zip(fd.iter().flatten())
+                .map(|(e, f)| (e - f).abs() / f.abs().max(1.0))
+                .fold(0.0_f64, f64::max)
+        };
+        let (coarse, fine) = (
+            worst(&blocks_with(Some(1e-6))),
+            worst(&blocks_with(Some(1e-7))),
+        );
+        assert!(
+            fine < 5e-4,
+            "worst relative difference {fine:e} at a step of 1e-7"
+        );
+        assert!(
+            coarse > 5.0 * fine,
+            "differences at 1e-6 {coarse:e}, at 1e-7 {fine:e}"
+        );
+        // not vacuous: the point blocks carry curvature
+        let largest = exact.iter().flatten().fold(0.0_f64, |m, v| m.max(v.abs()));
+        assert!(largest > 1e-3, "largest Hessian entry {largest:e}");
+    }
+
     #[test]
     fn invalid_inputs_are_errors() {
         let cfg = Config::default();

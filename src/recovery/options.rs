@@ -156,6 +156,7 @@ impl RecoveryOptions {
                     crate::nlp::NlpMethod::InteriorPoint
                 }
             },
+            exact_hessian: cfg.solver.hessian == crate::config::HessianChoice::Exact,
             ..SqpSettings::default()
         };
         let guidance = GuidanceSettings {

@@ -30,12 +30,14 @@
 //! ```
 //!
 //! All values and exact first derivatives come from one evaluation of
-//! [`RecoveryDynamics::evaluate`] with [`Dual<11>`] seeded on `[x, u, τ]`.
+//! [`RecoveryDynamics::evaluate`] with [`Dual<11>`] seeded on `[x, u, τ]`; the exact Hessian
+//! of a weighted sum of the dynamics and the path rows
+//! ([`PhaseDynamics::lagrangian_hessian`]) from one evaluation with [`Dual2<11, 66>`].
 
 use std::sync::Arc;
 
 use crate::aero::TrimCorridor;
-use crate::autodiff::{vec3, Dual, Scalar};
+use crate::autodiff::{vec3, Dual, Dual2, Scalar, Seed};
 use crate::dynamics::{RecoveryDynamics, NX};
 use crate::nlp::EvalError;
 use crate::ocp::PhaseDynamics;
@@ -43,6 +45,7 @@ use crate::ocp::PhaseDynamics;
 /// Number of dual directions: x (7), u (3), τ.
 const ND: usize = 11;
 type D = Dual<ND>;
+type D2 = Dual2<ND, { ND * (ND + 1) / 2 }>;
 
 /// How the body axis u is set in a phase.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -119,25 +122,26 @@ pub fn corridor_for_limit(
         .then(|| Arc::new(c.with_margin(margin_deg)))
 }
 
-/// Values and exact derivatives at one point.
+/// Values and exact derivatives at one point (first derivatives with the default `S`, with
+/// second derivatives for [`Dual2`]).
 #[derive(Clone, Copy, Debug)]
-pub struct PointEval {
+pub struct PointEval<S = D> {
     /// ẋ with ∂ẋ/∂[x, u, τ].
-    pub f: [D; NX],
+    pub f: [S; NX],
     /// Altitude, m.
-    pub altitude_m: D,
+    pub altitude_m: S,
     /// Dynamic pressure, Pa.
-    pub dynamic_pressure_pa: D,
+    pub dynamic_pressure_pa: S,
     /// Heat flux, W/m².
-    pub heat_flux_w_m2: D,
+    pub heat_flux_w_m2: S,
     /// Axial load, g0.
-    pub axial_load_g: D,
+    pub axial_load_g: S,
     /// cos α.
-    pub cos_alpha: D,
+    pub cos_alpha: S,
     /// Mach number.
-    pub mach: D,
+    pub mach: S,
     /// ‖u‖² (of the control before normalisation; 1 when prescribed).
-    pub attitude_norm2: D,
+    pub attitude_norm2: S,
 }
 
 impl RecoveryPhase {
@@ -249,6 +253,12 @@ impl RecoveryPhase {
     /// Evaluates dynamics and loads with exact derivatives with respect to `[x, u, τ]`
     /// (the u columns are zero when the attitude is prescribed).
     pub fn evaluate(&self, x: &[f64], u: &[f64]) -> Result<PointEval, EvalError> {
+        self.evaluate_as::<D>(x, u)
+    }
+
+    /// [`RecoveryPhase::evaluate`] with any seedable scalar (the dual numbers of first or
+    /// second order), seeded on `[x (0–6), u (7–9), τ (10)]`.
+    pub fn evaluate_as<S: Seed>(&self, x: &[f64], u: &[f64]) -> Result<PointEval<S>, EvalError> {
         if x.len() != NX || u.len() != self.nu() {
             return Err(EvalError::new(format!(
                 "recovery phase: state/control of length {}/{} instead of {NX}/{}",
@@ -265,16 +275,12 @@ impl RecoveryPhase {
         if x[6] <= 0.0 {
             return Err(EvalError::new(format!("non-positive mass {} kg", x[6])));
         }
-        let xd: [D; NX] = std::array::from_fn(|i| D::variable(x[i], i));
+        let xd: [S; NX] = std::array::from_fn(|i| S::seeded(x[i], i));
         let (ud, norm2) = match self.attitude {
             AttitudeMode::Free => {
-                let ud = [
-                    D::variable(u[0], 7),
-                    D::variable(u[1], 8),
-                    D::variable(u[2], 9),
-                ];
+                let ud = [S::seeded(u[0], 7), S::seeded(u[1], 8), S::seeded(u[2], 9)];
                 let n2 = vec3::dot(&ud, &ud);
-                if n2.re < 1e-12 {
+                if n2.re() < 1e-12 {
                     return Err(EvalError::new("attitude vector u of zero length"));
                 }
                 (ud, n2)
@@ -282,13 +288,13 @@ impl RecoveryPhase {
             AttitudeMode::BaseFirst => {
                 let v = [xd[3], xd[4], xd[5]];
                 let n = (vec3::dot(&v, &v) + 1e-12).sqrt();
-                (vec3::scale(&v, D::cst(-1.0) / n), D::cst(1.0))
+                (vec3::scale(&v, S::cst(-1.0) / n), S::cst(1.0))
             }
         };
         let td = if self.burning {
-            D::variable(u[self.n_att()], 10)
+            S::seeded(u[self.n_att()], 10)
         } else {
-            D::cst(0.0)
+            S::cst(0.0)
         };
         let (f, s) = self.dynamics.evaluate(&xd, &ud, td, self.burning);
         let r = [xd[0], xd[1], xd[2]];
@@ -305,7 +311,7 @@ impl RecoveryPhase {
     }
 
     /// The path-row values of an evaluation (physical units).
-    pub fn row_values(&self, e: &PointEval) -> Vec<D> {
+    pub fn row_values<S: Scalar>(&self, e: &PointEval<S>) -> Vec<S> {
         self.rows()
             .iter()
             .map(|r| match r {
@@ -321,13 +327,13 @@ impl RecoveryPhase {
     }
 
     /// `cos α − cos α_max(M)` of an evaluation (+∞-free: 1 when no corridor is set).
-    fn corridor_row(&self, e: &PointEval) -> D {
+    fn corridor_row<S: Scalar>(&self, e: &PointEval<S>) -> S {
         match &self.trim_corridor {
             Some(c) => {
-                let (cm, dcm) = c.cos_alpha_max(e.mach.re);
-                e.cos_alpha - e.mach.chain(cm, dcm)
+                let (cm, dcm, d2cm) = c.cos_alpha_max(e.mach.re());
+                e.cos_alpha - e.mach.chain(cm, dcm, d2cm)
             }
-            None => D::cst(1.0),
+            None => S::cst(1.0),
         }
     }
 
@@ -399,6 +405,67 @@ impl PhaseDynamics for RecoveryPhase {
     }
     fn num_path(&self) -> usize {
         self.rows().len()
+    }
+    /// One evaluation for the dynamics and the path rows.
+    fn eval_with_path(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        (f, dfdx, dfdu): (&mut [f64], &mut [f64], &mut [f64]),
+        (c, dcdx, dcdu): (&mut [f64], &mut [f64], &mut [f64]),
+    ) -> Result<(), EvalError> {
+        let e = self.evaluate(x, u)?;
+        self.fill(&e.f, f, dfdx, dfdu);
+        self.fill(&self.row_values(&e), c, dcdx, dcdu);
+        let all = [&*f, &*dfdx, &*dfdu, &*c, &*dcdx, &*dcdu];
+        if all.iter().any(|s| s.iter().any(|v| !v.is_finite())) {
+            return Err(EvalError::new(
+                "recovery dynamics or path: non-finite value",
+            ));
+        }
+        Ok(())
+    }
+    /// One evaluation with [`Dual2`]: the weighted sum of ẋ and the path rows carries its
+    /// exact Hessian over `[x, u, τ]`, mapped to the phase's (x, u) columns.
+    fn lagrangian_hessian(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        mu: &[f64],
+        out: &mut [f64],
+    ) -> Result<bool, EvalError> {
+        let e = self.evaluate_as::<D2>(x, u)?;
+        let mut l = D2::constant(0.0);
+        for (fi, &wi) in e.f.iter().zip(w) {
+            if wi != 0.0 {
+                l += *fi * wi;
+            }
+        }
+        if mu.iter().any(|m| *m != 0.0) {
+            for (ci, &mi) in self.row_values(&e).iter().zip(mu) {
+                if mi != 0.0 {
+                    l += *ci * mi;
+                }
+            }
+        }
+        let nv = NX + self.nu();
+        let z = |q: usize| {
+            if q < NX {
+                q
+            } else {
+                self.control_index(q - NX)
+            }
+        };
+        for q in 0..nv {
+            for r in 0..nv {
+                out[q * nv + r] = l.second(z(q), z(r));
+            }
+        }
+        if out[..nv * nv].iter().any(|v| !v.is_finite()) {
+            return Err(EvalError::new("recovery Hessian: non-finite value"));
+        }
+        Ok(true)
     }
     fn path(
         &self,
@@ -536,6 +603,87 @@ mod tests {
             for (k, s) in su.iter().enumerate() {
                 if !s {
                     assert_eq!(b[k], 0.0, "dfdu[{k}] outside the pattern");
+                }
+            }
+        }
+    }
+
+    /// The exact Hessian of `w·f + μ·c` ([`PhaseDynamics::lagrangian_hessian`], one [`Dual2`]
+    /// evaluation) against central differences of the exact Jacobians, in every phase kind
+    /// (with the atmosphere's, the aerodynamic tables', the plume factor's and the corridor's
+    /// second derivatives). Steps 1e-5 of each variable's natural scale (r 10 km, v 1 km/s,
+    /// m 1000 kg, u and τ 1); compared in those units, tolerance 1e-6 of the largest entry plus
+    /// 1e-5 relative (the differences' truncation error: with steps of 1e-4 it is 1e-4 relative
+    /// on the velocity entries, and falls a hundredfold with the step, as O(h²) should).
+    #[test]
+    fn val_lagrangian_hessian_matches_differences_of_the_jacobians() {
+        for ph in phases() {
+            let (x, u) = point(&ph);
+            let (nx, nu, np) = (ph.nx(), ph.nu(), ph.num_path());
+            let nv = nx + nu;
+            // weights of the size of multipliers on rows scaled to O(1)
+            let w: Vec<f64> = (0..nx).map(|i| [0.7, -1.3, 0.4][i % 3] * 1e-2).collect();
+            let (_, _, row_scale) = ph.path_bounds();
+            let mu: Vec<f64> = (0..np)
+                .map(|i| [1.1, -0.6, 0.9][i % 3] / row_scale[i])
+                .collect();
+            let grad = |x: &[f64], u: &[f64]| {
+                let (mut f, mut a, mut b) = (vec![0.0; nx], vec![0.0; nx * nx], vec![0.0; nx * nu]);
+                let (mut c, mut ca, mut cb) =
+                    (vec![0.0; np], vec![0.0; np * nx], vec![0.0; np * nu]);
+                ph.eval(x, u, &mut f, &mut a, &mut b).unwrap();
+                ph.path(x, u, &mut c, &mut ca, &mut cb).unwrap();
+                // ∂/∂z_q of w·f + μ·c from the Jacobians (x columns, then u columns)
+                let entry = |m: &[f64], mu_: &[f64], i: usize, q: usize| {
+                    if q < nx {
+                        m[i * nx + q]
+                    } else {
+                        mu_[i * nu + q - nx]
+                    }
+                };
+                (0..nv)
+                    .map(|q| {
+                        (0..nx).map(|i| w[i] * entry(&a, &b, i, q)).sum::<f64>()
+                            + (0..np).map(|i| mu[i] * entry(&ca, &cb, i, q)).sum::<f64>()
+                    })
+                    .collect::<Vec<f64>>()
+            };
+            let mut var_scale = vec![1e4, 1e4, 1e4, 1e3, 1e3, 1e3, 1e3];
+            var_scale.extend(std::iter::repeat_n(1.0, nu));
+            let mut h = vec![0.0; nv * nv];
+            assert!(ph.lagrangian_hessian(&x, &u, &w, &mu, &mut h).unwrap());
+            let mut fd = vec![0.0; nv * nv];
+            for q in 0..nv {
+                let step = 1e-5 * var_scale[q];
+                let (mut xp, mut up) = (x.clone(), u.clone());
+                let (mut xm, mut um) = (x.clone(), u.clone());
+                if q < nx {
+                    xp[q] += step;
+                    xm[q] -= step;
+                } else {
+                    up[q - nx] += step;
+                    um[q - nx] -= step;
+                }
+                let (gp, gm) = (grad(&xp, &up), grad(&xm, &um));
+                for r in 0..nv {
+                    fd[q * nv + r] = (gp[r] - gm[r]) / (2.0 * step);
+                }
+            }
+            let unit = |q: usize, r: usize, m: &[f64]| m[q * nv + r] * var_scale[q] * var_scale[r];
+            let largest = (0..nv * nv)
+                .map(|k| unit(k / nv, k % nv, &h).abs())
+                .fold(0.0, f64::max);
+            assert!(largest > 0.0);
+            for q in 0..nv {
+                for r in 0..nv {
+                    let (an, num) = (unit(q, r, &h), unit(q, r, &fd));
+                    assert!(
+                        (an - num).abs() <= 1e-6 * largest + 1e-5 * an.abs(),
+                        "phase burning={} {:?}: H[{q}][{r}] exact {an:e} vs differences {num:e}",
+                        ph.burning,
+                        ph.attitude
+                    );
+                    assert_eq!(h[q * nv + r], h[r * nv + q], "H[{q}][{r}] not symmetric");
                 }
             }
         }

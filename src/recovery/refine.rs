@@ -62,7 +62,7 @@ use crate::verify::{verify_solution, SegmentVerification, Verification};
 use super::assess::{assess, Assessment};
 use super::options::RecoveryOptions;
 use super::problem::RecoveryProblem;
-use super::restarts::solve_with_restarts;
+use super::restarts::{after_attempt, solve_with_restarts};
 use super::solution::Attempt;
 
 /// The initial barrier parameter of a refinement pass's first fallback (measured on RTLS
@@ -249,28 +249,13 @@ pub(crate) fn refine(
             // farther from the bounds the new points start near
             let mut o2 = o.clone();
             o2.sqp.warm_start_mu = REFINE_FALLBACK_MU;
-            let again = solve_with_restarts(&next, &o2, 0);
-            let spent = solved.ok();
-            solved = again.map(|mut s| {
-                if let Some(f) = &spent {
-                    s.iterations += f.iterations;
-                    s.stats.add(&f.stats);
-                }
-                s
-            });
+            solved = after_attempt(solve_with_restarts(&next, &o2, 0), solved.ok());
         }
         if !converged(&solved) && opts.refine_sqp_iterations > 0 {
             // the fallback: the Sℓ1QP lead, whose elastic subproblems cope with a start off
             // the constraints, then the interior point warm
             let lead = solve_with_restarts(&next, &o, opts.refine_sqp_iterations);
-            let spent = solved.ok();
-            solved = lead.map(|mut s| {
-                if let Some(f) = &spent {
-                    s.iterations += f.iterations;
-                    s.stats.add(&f.stats);
-                }
-                s
-            });
+            solved = after_attempt(lead, solved.ok());
         }
         met.push((current, v));
         match solved {

@@ -48,12 +48,7 @@ pub(crate) fn solve_with_restarts(
         }
     }
     let mut sol = match &lead {
-        Some(l) => {
-            let mut s = ocp::solve(&prob.ocp, &l.to_guess(), &opts.sqp)?;
-            s.iterations += l.iterations;
-            s.stats.add(&l.stats);
-            s
-        }
+        Some(l) => ocp::solve(&prob.ocp, &l.to_guess(), &opts.sqp)?.after(l),
         None => ocp::solve(&prob.ocp, &prob.guess, &opts.sqp)?,
     };
     // a restart continues from the last iterate: with the interior point's warm-start
@@ -85,12 +80,21 @@ pub(crate) fn solve_with_restarts(
             g.multipliers = None;
             st.warm_start_mu = STALL_RESTART_MU;
         }
-        let mut next = ocp::solve(&prob.ocp, &g, &st)?;
-        next.iterations += sol.iterations;
-        next.stats.add(&sol.stats);
-        sol = next;
+        sol = ocp::solve(&prob.ocp, &g, &st)?.after(&sol);
     }
     Ok(sol)
+}
+
+/// `again`, with the iterations and statistics of the attempt before it (`first`, when that
+/// returned a solution) added ([`OcpSolution::after`]).
+pub(crate) fn after_attempt(
+    again: Result<OcpSolution>,
+    first: Option<OcpSolution>,
+) -> Result<OcpSolution> {
+    again.map(|s| match &first {
+        Some(f) => s.after(f),
+        None => s,
+    })
 }
 
 /// The initial barrier of the re-centring restart after an interior-point iteration limit.

@@ -41,7 +41,7 @@ use crate::ocp::OcpSolution;
 use super::assess::{assess, Assessment};
 use super::options::RecoveryOptions;
 use super::problem::RecoveryProblem;
-use super::restarts::solve_with_restarts;
+use super::restarts::{after_attempt, solve_with_restarts};
 use super::solution::Attempt;
 
 /// The KKT tolerance the tightened phase ends at; a configured tolerance at or below it
@@ -147,14 +147,7 @@ fn solve_step(
     next.guess.multipliers = None;
     o.sqp.warm_start_mu = from_tol;
     o.sqp.warm_bound_push = from_tol.min(crate::nlp::SqpSettings::default().warm_bound_push);
-    let spent = first.ok();
-    solve_with_restarts(&next, &o, 0).map(|mut s| {
-        if let Some(f) = &spent {
-            s.iterations += f.iterations;
-            s.stats.add(&f.stats);
-        }
-        s
-    })
+    after_attempt(solve_with_restarts(&next, &o, 0), first.ok())
 }
 
 /// The step at `tol` from the solution `from` (which met `from_tol`), whose re-propagated

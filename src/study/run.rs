@@ -151,7 +151,14 @@ pub fn solve_config_text(cfg: &Config, strategy: Strategy) -> String {
     // polishing comes after the rounds and only adds journal entries: a study may be polished
     // (or polished from more neighbours) by running it again with a larger value
     c.solver.polish_neighbours = 0;
+    // exact or differenced second derivatives change how an optimum of the same transcribed
+    // problem is found, not the problem: a study may be resumed with either (`solver.hessian`
+    // is the only key of that name)
     c.to_toml_string()
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("hessian = "))
+        .map(|l| format!("{l}\n"))
+        .collect()
 }
 
 /// The contents of the model files a configuration names (the trimmed aerodynamic table of
@@ -434,6 +441,21 @@ pub fn refit_study(dir: &Path) -> anyhow::Result<(Surrogate, FitReport)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The resume fingerprint's configuration text is the same for exact and differenced
+    /// second derivatives, and changes with a solver tolerance.
+    #[test]
+    fn the_fingerprint_text_leaves_out_the_hessian_choice_only() {
+        let cfg = Config::default();
+        let mut fd = cfg.clone();
+        fd.solver.hessian = crate::config::HessianChoice::FiniteDifference;
+        let text = solve_config_text(&cfg, Strategy::Drl);
+        assert_eq!(text, solve_config_text(&fd, Strategy::Drl));
+        assert!(text.contains("kkt_tolerance = ") && text.ends_with('\n'));
+        let mut tol = cfg.clone();
+        tol.solver.kkt_tolerance = 1e-8;
+        assert_ne!(text, solve_config_text(&tol, Strategy::Drl));
+    }
 
     /// The outlier pass re-solves the samples whose flown loads exceed the path tolerance,
     /// once each: not those within it, and not again those already flagged as off the trend.
