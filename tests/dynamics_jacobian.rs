@@ -81,9 +81,13 @@ fn check(
     let u = udir.map(unit).unwrap_or([-vhat[0], -vhat[1], -vhat[2]]);
     let lin = dynm.jacobian(&x, &u, tau, burning);
     let z0: Vec<f64> = x.iter().chain(u.iter()).copied().chain([tau]).collect();
+    // position steps of 0.1 m: ẋ's terms (thrust, gravity, drag, ~100 m/s²) cancel to much less
+    // at some states, so a 1 mm step drowns in their rounding (4e-5 relative on ∂v̇/∂r at
+    // 20 km, Mach 5.3, while 0.1 m agrees with the exact value to 2e-9); the truncation error
+    // over a density scale height of 7 km is 2e-10
     let steps: Vec<f64> = (0..11)
         .map(|j| match j {
-            0..=2 => 1e-3,
+            0..=2 => 1e-1,
             3..=5 => 1e-5 * speed.max(1.0),
             6 => 1e-4,
             _ => 1e-6,
@@ -164,7 +168,7 @@ fn condition(
 }
 
 /// ∂²ẋ_i/∂z_j∂z_k and the loads' second derivatives (z = [x, u, τ]) from one evaluation with
-/// `Dual2<11, 66>`, against central differences of the exact Jacobian: steps 1e-3 m, 1e-5 V,
+/// `Dual2<11, 66>`, against central differences of the exact Jacobian: steps 0.1 m, 1e-5 V,
 /// 1e-4 kg, 1e-6 for u and τ; tolerance 1e-4 relative to the larger of the two plus the
 /// differences' rounding (ε·|J|/h).
 fn check_hessian(
@@ -193,7 +197,7 @@ fn check_hessian(
     };
     for k in 0..11 {
         let h = match k {
-            0..=2 => 1e-3,
+            0..=2 => 1e-1,
             3..=5 => 1e-5 * speed.max(1.0),
             6 => 1e-4,
             _ => 1e-6,
