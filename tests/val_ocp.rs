@@ -716,3 +716,111 @@ fn val_non_uniform_mesh_and_its_guess() {
     );
     assert!((sol2.phases[0].duration - tref).abs() < 1e-5);
 }
+
+/// The largest difference of `a` and `b` over the largest |b| (0 when b vanishes).
+fn relative_gap(a: &[Vec<f64>], b: &[Vec<f64>], pick: impl Fn(&[f64]) -> Vec<f64>) -> f64 {
+    let (mut gap, mut size) = (0.0f64, 0.0f64);
+    for (x, y) in a.iter().zip(b) {
+        for (p, q) in pick(x).iter().zip(pick(y)) {
+            gap = gap.max((p - q).abs());
+            size = size.max(q.abs());
+        }
+    }
+    if size > 0.0 {
+        gap / size
+    } else {
+        gap
+    }
+}
+
+/// The multipliers of an optimum carried onto a refined mesh
+/// ([`ocp::carried_multipliers`]: the Simpson defects' multipliers are costates, the Hermite
+/// defects', the path rows' and the bounds' scale with the segment lengths) against the
+/// multipliers of the refined problem's own optimum, on the acceleration-limited landing
+/// with interior path points (the limit active along the burn, the throttle at a bound, an
+/// event row and a static parameter): burn segments halved, the first coast segment split in
+/// four. The reference is the refined optimum solved from the same primal guess without any
+/// multipliers. Tolerances: the Hermite–Simpson costate estimates converge as O(h²) (Betts
+/// 2010, §4.11), so halving the segments moves them by a fraction of their size at six
+/// segments (observed 0.5 % for both kinds of defect rows; without the h scaling of the
+/// Hermite rows their error would be 50 % on the halved segments): 2 % of the largest |β|,
+/// event multipliers 1 % (observed 5e-10). And the carried start
+/// converges in fewer interior-point iterations than the start from the least-squares
+/// multipliers at the same barrier (μ₀ = 1e-7).
+#[test]
+fn val_carried_multipliers_on_a_refined_mesh() {
+    let vl = VerticalLanding::default();
+    let (mut problem, guess) = min_mass_problem(&vl, 6, Some(6.0 * 9.81));
+    problem.phases[1].path_interior_fractions = vec![0.25, 0.75];
+    let mut st = settings();
+    st.method = mecomap::nlp::NlpMethod::InteriorPoint;
+    st.tol_optimality = 1e-9;
+    let sol = ocp::solve(&problem, &guess, &st).unwrap();
+    assert_eq!(sol.status, Status::Optimal, "{}", sol.message);
+    let old = problem.clone();
+    let meshes: Vec<Vec<f64>> = vec![
+        problem.phases[0]
+            .mesh
+            .iter()
+            .enumerate()
+            .flat_map(|(k, &s)| if k == 0 { vec![s / 4.0; 4] } else { vec![s] })
+            .collect(),
+        problem.phases[1]
+            .mesh
+            .iter()
+            .flat_map(|&s| [s / 2.0, s / 2.0])
+            .collect(),
+    ];
+    let primal = mecomap::recovery::refine::guess_on_meshes(&sol, &meshes);
+    for (ph, m) in problem.phases.iter_mut().zip(meshes) {
+        ph.mesh = m;
+    }
+    let carried = ocp::carried_multipliers(&old, &sol, &problem).expect("carried");
+    let reference = ocp::solve(&problem, &primal, &st).unwrap();
+    assert_eq!(reference.status, Status::Optimal, "{}", reference.message);
+    // the carried vector read through the refined layout
+    let mut as_solution = reference.nlp.clone();
+    as_solution.multipliers = carried.constraints.clone();
+    let mut tr = Transcription::new(&problem).unwrap();
+    let c = tr.extract(&as_solution);
+    let nx = 3;
+    for (p, (cp, rp)) in c.phases.iter().zip(&reference.phases).enumerate() {
+        let simpson = relative_gap(&cp.defect_multipliers, &rp.defect_multipliers, |d| {
+            d[nx..].to_vec()
+        });
+        let hermite = relative_gap(&cp.defect_multipliers, &rp.defect_multipliers, |d| {
+            d[..nx].to_vec()
+        });
+        eprintln!("phase {p}: Simpson rows {simpson:.2e}, Hermite rows {hermite:.2e} (relative)");
+        assert!(
+            simpson < 0.02,
+            "phase {p} Simpson multipliers off by {simpson}"
+        );
+        assert!(
+            hermite < 0.02,
+            "phase {p} Hermite multipliers off by {hermite}"
+        );
+    }
+    let events = relative_gap(&c.event_multipliers, &reference.event_multipliers, |e| {
+        e.to_vec()
+    });
+    eprintln!("events {events:.2e}");
+    assert!(events < 0.01, "event multipliers off by {events}");
+    // the warm starts: the same primal point and barrier, with and without the carried duals
+    let mut warm = st.clone();
+    warm.warm_start = true;
+    warm.central_bound_multipliers = true;
+    warm.warm_start_mu = 1e-7;
+    warm.warm_dual_mu_min = 1e-7;
+    let without = ocp::solve(&problem, &primal, &warm).unwrap();
+    let mut with_duals = primal.clone();
+    with_duals.multipliers = Some(carried);
+    let with = ocp::solve(&problem, &with_duals, &warm).unwrap();
+    eprintln!(
+        "warm start: {} iterations with the carried multipliers, {} without",
+        with.iterations, without.iterations
+    );
+    assert_eq!(with.status, Status::Optimal, "{}", with.message);
+    assert!((with.parameters[0] - reference.parameters[0]).abs() < 1e-6);
+    assert!(with.iterations < without.iterations);
+}

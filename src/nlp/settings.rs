@@ -101,6 +101,12 @@ pub struct SqpSettings {
     /// bounds ([`crate::nlp::IpmSettings::bound_push`] and `bound_frac`). Default 1e-5; a
     /// re-solve of a converged point at a tighter tolerance uses its own barrier's scale.
     pub warm_bound_push: f64,
+    /// With `warm_start` and multipliers in the guess (a primal-dual warm start): the
+    /// smallest initial barrier parameter; μ₀ is the barrier the multipliers belong to, at
+    /// least this and at most `warm_start_mu`. Default 1e-5 (measured on the quick study along
+    /// the warm-start tree: 1e-5 and 1e-6 within 15 % of each other in time; from the DRL
+    /// nominal optimum itself 16 and 8 iterations).
+    pub warm_dual_mu_min: f64,
 }
 
 impl Default for SqpSettings {
@@ -132,6 +138,7 @@ impl Default for SqpSettings {
             central_bound_multipliers: false,
             warm_start_mu: 1e-4,
             warm_bound_push: 1e-5,
+            warm_dual_mu_min: 1e-5,
         }
     }
 }

@@ -51,10 +51,20 @@ pub enum OcpError {
 /// Result type of the optimal-control layer.
 pub type Result<T> = std::result::Result<T, OcpError>;
 
-/// The smallest initial barrier parameter of a primal-dual warm start (measured on the quick
-/// study along the warm-start tree: 1e-5 and 1e-6 within 15 % of each other in time; from
-/// the DRL nominal optimum itself 16 and 8 iterations).
-const WARM_DUAL_MU_MIN: f64 = 1e-5;
+/// The multipliers of `sol`, a solution of `old`, carried onto `new`, the same problem on
+/// another mesh ([`Transcription::carried_multipliers`]), for a primal-dual warm start
+/// ([`OcpGuess::multipliers`]); `None` when either problem is malformed or they differ in more
+/// than their meshes.
+pub fn carried_multipliers(
+    old: &Ocp,
+    sol: &OcpSolution,
+    new: &Ocp,
+) -> Option<crate::nlp::WarmMultipliers> {
+    let from = Transcription::new(old).ok()?;
+    Transcription::new(new)
+        .ok()?
+        .carried_multipliers(&from, &sol.nlp)
+}
 
 /// Transcribes and solves `ocp` from `guess`. Numerical outcomes (including failures) are in
 /// the solution's status; errors are returned only for malformed input.
@@ -66,7 +76,7 @@ const WARM_DUAL_MU_MIN: f64 = 1e-5;
 /// the transcription's second derivatives. With
 /// `settings.warm_start` it starts from a small barrier (μ₀ = 1e-4, bound pushes 1e-5), and
 /// from the guess's multipliers when they fit the transcription (a primal-dual warm start,
-/// μ₀ = the barrier they belong to, at least 1e-5).
+/// μ₀ = the barrier they belong to, at least `settings.warm_dual_mu_min`).
 pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpSolution> {
     let mut tr = Transcription::new(ocp)?;
     tr.set_finite_difference_hessian(
@@ -96,7 +106,7 @@ pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpS
                 // re-solving the DRL nominal optimum from itself)
                 ipm.warm_multipliers = guess.multipliers.clone();
                 if let Some(w) = &ipm.warm_multipliers {
-                    ipm.mu_init = w.barrier.max(WARM_DUAL_MU_MIN).min(ipm.mu_init);
+                    ipm.mu_init = w.barrier.max(settings.warm_dual_mu_min).min(ipm.mu_init);
                 }
             }
             IpmSolver::new(ipm).solve(&mut tr, &x0)?

@@ -33,6 +33,8 @@
 
 use crate::nlp::{EvalError, HessianBlockShape, Nlp, NlpSolution};
 
+mod remesh;
+
 use super::guess::OcpGuess;
 use super::problem::{EventVar, Ocp};
 use super::solution::{OcpSolution, PhaseSolution};

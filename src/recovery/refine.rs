@@ -31,16 +31,22 @@
 //!
 //! so that, by the h² law, the excess falls to about half the tolerance in one pass. The
 //! problem is then solved again on the new mesh (the [`crate::ocp::Phase::mesh`] fractions)
-//! from the previous optimum ([`guess_on_meshes`]) by the interior-point method with its
-//! warm-start settings (μ₀ = 1e-4, [`crate::nlp::SqpSettings::warm_start`]); when that does not
-//! end feasible, once more from μ₀ = 1e-2, and then with
+//! from the previous optimum ([`guess_on_meshes`]) by the interior-point method: first with
+//! the optimum's multipliers carried onto the new mesh ([`crate::ocp::carried_multipliers`], a
+//! primal-dual warm start from μ₀ = 1e-5, at most [`CARRIED_MAX_ITERATIONS`] iterations);
+//! when that does not end feasible, from the primal point alone with the warm-start settings
+//! (μ₀ = 1e-4, [`crate::nlp::SqpSettings::warm_start`], least-squares multipliers); then
+//! once more from μ₀ = 1e-2, and then with
 //! [`RecoveryOptions::refine_sqp_iterations`] Sℓ1QP iterations (default 10) first and the
 //! interior-point method from their iterate. Measured on the RTLS nominal case (+6.33 %
 //! before refinement): the interior-point method alone, cold or warm, ended locally
 //! infeasible on the α rows of the split glide segments; the SQP alone converged (1572.41 kg,
 //! +0.38 %) in 229 iterations, 38 s; SQP then cold interior point reached other local optima
 //! pass after pass (1571.6–1575.3 kg, the violation going +1.8 → +3.6 → +0.7 %); SQP then
-//! warm interior point: 1572.30 kg, +0.38 %, in 117 iterations, 3.8 s.
+//! warm interior point: 1572.30 kg, +0.38 %, in 117 iterations, 3.8 s. The carried
+//! multipliers start the dual iterates near the new optimum's: on `mecomap bench drl` the
+//! 13 points took 3867 iterations in all with them against 6874 without, every landing mass
+//! within 0.1 kg or heavier (`docs/performance.md`).
 //!
 //! The loop stops after [`RecoveryOptions::mesh_refinements`] passes, when no segment is above
 //! the tolerance, when a phase would exceed [`MAX_SEGMENTS_PER_PHASE`] segments, or when a
@@ -164,6 +170,38 @@ pub fn guess_on_meshes(sol: &OcpSolution, meshes: &[Vec<f64>]) -> OcpGuess {
     }
 }
 
+/// The smallest initial barrier of a refinement pass started from the previous optimum's
+/// carried multipliers ([`carried_solve`]). Measured on `mecomap bench drl` (13 points, one
+/// worker): 3867 iterations in all at 1e-5 against 4276 at 1e-7 (and 6874 without carried
+/// multipliers); at 1e-7 one pass of 1650 m/s, 35°, 85 km cycled to its iteration limit.
+const CARRIED_MU_MIN: f64 = 1e-5;
+
+/// The iteration budget of a refinement pass started from the carried multipliers; beyond
+/// it the pass starts again without them.
+const CARRIED_MAX_ITERATIONS: usize = 150;
+
+/// `next` (the problem of `prev` on a refined mesh, its guess `sol` on the new points)
+/// solved once by the interior point from `sol`'s multipliers carried onto the new mesh
+/// ([`crate::ocp::carried_multipliers`]), from μ₀ = the barrier they belong to, at least
+/// [`CARRIED_MU_MIN`], within [`CARRIED_MAX_ITERATIONS`] iterations and without restarts;
+/// `None` when the multipliers cannot be carried or the method is the SQP.
+fn carried_solve(
+    next: &RecoveryProblem,
+    opts: &RecoveryOptions,
+    prev: &RecoveryProblem,
+    sol: &OcpSolution,
+) -> Option<crate::recovery::Result<OcpSolution>> {
+    if opts.sqp.method != crate::nlp::NlpMethod::InteriorPoint {
+        return None;
+    }
+    let mut guess = next.guess.clone();
+    guess.multipliers = Some(crate::ocp::carried_multipliers(&prev.ocp, sol, &next.ocp)?);
+    let mut st = opts.sqp.clone();
+    st.warm_dual_mu_min = CARRIED_MU_MIN;
+    st.max_iterations = st.max_iterations.min(CARRIED_MAX_ITERATIONS);
+    Some(crate::ocp::solve(&next.ocp, &guess, &st).map_err(Into::into))
+}
+
 /// The re-propagation of `sol` ([`verify_solution`] with the default settings) when every
 /// segment reached its end, and its wall time, s.
 pub(crate) fn repropagated(
@@ -239,10 +277,18 @@ pub(crate) fn refine(
         let mut o = opts.clone();
         o.sqp.warm_start = true;
         o.sqp.central_bound_multipliers = true;
-        let mut solved = solve_with_restarts(&next, &o, 0);
         let converged = |r: &crate::recovery::Result<OcpSolution>| {
             r.as_ref()
                 .is_ok_and(|s| assess(cfg, dynm, &next, s).feasible)
+        };
+        // first with the previous optimum's multipliers carried onto the new mesh, at a
+        // barrier near the one they belong to and a short iteration budget
+        let mut solved = match carried_solve(&next, &o, prob, sol) {
+            Some(r) if converged(&r) => r,
+            first => after_attempt(
+                solve_with_restarts(&next, &o, 0),
+                first.and_then(|r| r.ok()),
+            ),
         };
         if !converged(&solved) {
             // the first fallback: a larger barrier, whose central path keeps the iterates
