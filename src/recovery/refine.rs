@@ -176,6 +176,13 @@ pub fn guess_on_meshes(sol: &OcpSolution, meshes: &[Vec<f64>]) -> OcpGuess {
 /// multipliers); at 1e-7 one pass of 1650 m/s, 35°, 85 km cycled to its iteration limit.
 const CARRIED_MU_MIN: f64 = 1e-5;
 
+/// A refinement pass from the carried multipliers whose landing mass falls more than this
+/// below the previous optimum's has left its basin (a pass moves the optimum by tenths of a
+/// kg: the points the refinement adds bound the loads where the coarser mesh did not; on
+/// `mecomap bench drl` every pass moved it by less than 1.5 kg), and the pass starts again
+/// without them, kg.
+const CARRIED_BASIN_KG: f64 = 2.0;
+
 /// The iteration budget of a refinement pass started from the carried multipliers; beyond
 /// it the pass starts again without them.
 const CARRIED_MAX_ITERATIONS: usize = 150;
@@ -283,8 +290,16 @@ pub(crate) fn refine(
         };
         // first with the previous optimum's multipliers carried onto the new mesh, at a
         // barrier near the one they belong to and a short iteration budget
+        // ... and kept when it stays in the previous optimum's basin
+        let before_kg = current.2.landing_mass_kg;
+        let in_basin = |r: &crate::recovery::Result<OcpSolution>| {
+            r.as_ref().is_ok_and(|s| {
+                let a = assess(cfg, dynm, &next, s);
+                a.feasible && a.landing_mass_kg >= before_kg - CARRIED_BASIN_KG
+            })
+        };
         let mut solved = match carried_solve(&next, &o, prob, sol) {
-            Some(r) if converged(&r) => r,
+            Some(r) if in_basin(&r) => r,
             first => after_attempt(
                 solve_with_restarts(&next, &o, 0),
                 first.and_then(|r| r.ok()),
