@@ -238,7 +238,13 @@ fn dir() -> impl Strategy<Value = [f64; 3]> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    // a fixed seed: the same 96 cases on every run (the regressions file first), so that
+    // a failure reproduces; change the seed to explore other cases
+    #![proptest_config(ProptestConfig {
+        cases: 96,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x6d65_636f),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn jacobian_matches_finite_differences(
