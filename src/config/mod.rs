@@ -592,6 +592,11 @@ pub struct SolverConfig {
     pub mesh_refinements: u32,
     /// Largest re-propagated load violation `peak/limit − 1` left unrefined.
     pub refine_violation_fraction: f64,
+    /// Start each refinement pass from the previous optimum's multipliers carried onto the
+    /// refined mesh (`ocp::carried_multipliers`) before the primal-only warm start. Default
+    /// false (`docs/performance.md`: half the iterations on `mecomap bench drl`, no saving
+    /// inside a study, other local optima at a few samples).
+    pub refine_carried_multipliers: bool,
     /// Iteration limit of one NLP solve (interior point or SQP).
     pub max_iterations: u32,
     /// Scaled KKT tolerance.
@@ -684,6 +689,7 @@ impl Default for SolverConfig {
             aero_coast_segments: 24,
             mesh_refinements: 3,
             refine_violation_fraction: 0.001,
+            refine_carried_multipliers: false,
             max_iterations: 500,
             kkt_tolerance: 1e-6,
             multistarts: 6,

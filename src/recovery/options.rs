@@ -127,6 +127,9 @@ pub struct RecoveryOptions {
     /// Largest re-propagated violation `peak/limit − 1` left unrefined (config
     /// `solver.refine_violation_fraction`, default 0.001).
     pub refine_violation_fraction: f64,
+    /// Start each refinement pass from the carried multipliers ([`super::refine`]; config
+    /// `solver.refine_carried_multipliers`, default false).
+    pub refine_carried_multipliers: bool,
     /// Sℓ1QP iterations run before the interior-point method in each refinement pass (0:
     /// none; default 10). The new collocation points start off the constraints (the
     /// between-node peaks); from there the interior-point method's restoration ended locally
@@ -190,6 +193,7 @@ impl RecoveryOptions {
             aero_coast_segments: (cfg.solver.aero_coast_segments as usize).max(2),
             mesh_refinements: cfg.solver.mesh_refinements as usize,
             refine_violation_fraction: cfg.solver.refine_violation_fraction,
+            refine_carried_multipliers: cfg.solver.refine_carried_multipliers,
             refine_sqp_iterations: 10,
             tighten_factor: 1e-2,
         }

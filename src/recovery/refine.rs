@@ -31,10 +31,11 @@
 //!
 //! so that, by the h² law, the excess falls to about half the tolerance in one pass. The
 //! problem is then solved again on the new mesh (the [`crate::ocp::Phase::mesh`] fractions)
-//! from the previous optimum ([`guess_on_meshes`]) by the interior-point method: first with
-//! the optimum's multipliers carried onto the new mesh ([`crate::ocp::carried_multipliers`], a
-//! primal-dual warm start from μ₀ = 1e-5, at most [`CARRIED_MAX_ITERATIONS`] iterations);
-//! when that does not end feasible, from the primal point alone with the warm-start settings
+//! from the previous optimum ([`guess_on_meshes`]) by the interior-point method: with
+//! [`RecoveryOptions::refine_carried_multipliers`] (off by default) first with the optimum's
+//! multipliers carried onto the new mesh ([`crate::ocp::carried_multipliers`], a primal-dual
+//! warm start from μ₀ = 1e-5, at most [`CARRIED_MAX_ITERATIONS`] iterations); then, or when
+//! that does not end feasible, from the primal point alone with the warm-start settings
 //! (μ₀ = 1e-4, [`crate::nlp::SqpSettings::warm_start`], least-squares multipliers); then
 //! once more from μ₀ = 1e-2, and then with
 //! [`RecoveryOptions::refine_sqp_iterations`] Sℓ1QP iterations (default 10) first and the
@@ -46,7 +47,10 @@
 //! warm interior point: 1572.30 kg, +0.38 %, in 117 iterations, 3.8 s. The carried
 //! multipliers start the dual iterates near the new optimum's: on `mecomap bench drl` the
 //! 13 points took 3867 iterations in all with them against 6874 without, every landing mass
-//! within 0.1 kg or heavier (`docs/performance.md`).
+//! within 0.1 kg or heavier; but inside a study, where most samples start warm from a parent,
+//! the paper study saved little and reached other local optima at a few DRL samples, and two
+//! default tests (a tightened phase that then stalls, α between the path points) change
+//! outcome, so the option stays off (`docs/performance.md`).
 //!
 //! The loop stops after [`RecoveryOptions::mesh_refinements`] passes, when no segment is above
 //! the tolerance, when a phase would exceed [`MAX_SEGMENTS_PER_PHASE`] segments, or when a
@@ -191,14 +195,15 @@ const CARRIED_MAX_ITERATIONS: usize = 150;
 /// solved once by the interior point from `sol`'s multipliers carried onto the new mesh
 /// ([`crate::ocp::carried_multipliers`]), from μ₀ = the barrier they belong to, at least
 /// [`CARRIED_MU_MIN`], within [`CARRIED_MAX_ITERATIONS`] iterations and without restarts;
-/// `None` when the multipliers cannot be carried or the method is the SQP.
+/// `None` when [`RecoveryOptions::refine_carried_multipliers`] is off, the multipliers cannot
+/// be carried or the method is the SQP.
 fn carried_solve(
     next: &RecoveryProblem,
     opts: &RecoveryOptions,
     prev: &RecoveryProblem,
     sol: &OcpSolution,
 ) -> Option<crate::recovery::Result<OcpSolution>> {
-    if opts.sqp.method != crate::nlp::NlpMethod::InteriorPoint {
+    if !opts.refine_carried_multipliers || opts.sqp.method != crate::nlp::NlpMethod::InteriorPoint {
         return None;
     }
     let mut guess = next.guess.clone();

@@ -151,12 +151,15 @@ pub fn solve_config_text(cfg: &Config, strategy: Strategy) -> String {
     // polishing comes after the rounds and only adds journal entries: a study may be polished
     // (or polished from more neighbours) by running it again with a larger value
     c.solver.polish_neighbours = 0;
-    // exact or differenced second derivatives change how an optimum of the same transcribed
-    // problem is found, not the problem: a study may be resumed with either (`solver.hessian`
-    // is the only key of that name)
+    // exact or differenced second derivatives, and the refinement's start from carried
+    // multipliers, change how an optimum of the same transcribed problem is found, not the
+    // problem: a study may be resumed with either (each key's name is unique in the file)
     c.to_toml_string()
         .lines()
-        .filter(|l| !l.trim_start().starts_with("hessian = "))
+        .filter(|l| {
+            let l = l.trim_start();
+            !l.starts_with("hessian = ") && !l.starts_with("refine_carried_multipliers = ")
+        })
         .map(|l| format!("{l}\n"))
         .collect()
 }
@@ -443,12 +446,14 @@ mod tests {
     use super::*;
 
     /// The resume fingerprint's configuration text is the same for exact and differenced
-    /// second derivatives, and changes with a solver tolerance.
+    /// second derivatives and with or without the refinement's carried multipliers, and
+    /// changes with a solver tolerance.
     #[test]
-    fn the_fingerprint_text_leaves_out_the_hessian_choice_only() {
+    fn the_fingerprint_text_leaves_out_the_solve_path_choices_only() {
         let cfg = Config::default();
         let mut fd = cfg.clone();
         fd.solver.hessian = crate::config::HessianChoice::FiniteDifference;
+        fd.solver.refine_carried_multipliers = true;
         let text = solve_config_text(&cfg, Strategy::Drl);
         assert_eq!(text, solve_config_text(&fd, Strategy::Drl));
         assert!(text.contains("kkt_tolerance = ") && text.ends_with('\n'));
