@@ -293,9 +293,8 @@ pub(crate) fn refine(
             r.as_ref()
                 .is_ok_and(|s| assess(cfg, dynm, &next, s).feasible)
         };
-        // first with the previous optimum's multipliers carried onto the new mesh, at a
-        // barrier near the one they belong to and a short iteration budget
-        // ... and kept when it stays in the previous optimum's basin
+        // with the option, first from the previous optimum's multipliers carried onto the
+        // new mesh, kept when it ends feasible in the previous optimum's basin
         let before_kg = current.2.landing_mass_kg;
         let in_basin = |r: &crate::recovery::Result<OcpSolution>| {
             r.as_ref().is_ok_and(|s| {
