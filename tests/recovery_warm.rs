@@ -183,3 +183,67 @@ fn warm_start_adaptation_comparison() {
     }
     eprintln!("iterations: shifted {}, no shift {}", totals[0], totals[1]);
 }
+
+/// The study's warm attempt and its iteration budget (`study::solve::WARM_ATTEMPT_ITERATIONS`):
+/// sample B warm from A's record is kept with the default budget; with a budget of 5 NLP
+/// iterations it is abandoned (status `iteration_limit`, whatever it reached) and
+/// `solve_from_parent` solves B cold, to the cold solve's landing mass exactly (the budget
+/// counts iterations, so the outcome is the same on every run).
+#[test]
+fn a_warm_start_over_its_iteration_budget_goes_cold() {
+    use mecomap::batch::{Sample, SampleSolver};
+    use mecomap::study::record::DrlTag;
+    use mecomap::study::StudySolver;
+    use mecomap_sampling::PointKind;
+    let (cfg, _, _) = coarse();
+    let sample = |id: usize, v: f64, fpa: f64, h: f64| Sample {
+        id,
+        kind: PointKind::Lhs,
+        parts: vec![0],
+        velocity_m_s: v,
+        fpa_deg: fpa,
+        third: h,
+    };
+    let (a, b) = (sample(0, 1900.0, 50.0, 85.0), sample(1, 1950.0, 48.0, 88.0));
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(600);
+    let solver = StudySolver::<DrlTag>::new(&cfg).unwrap();
+    let rec_a = solver.solve(&a, None, deadline);
+    assert_eq!(rec_a.record.status, "optimal", "{}", rec_a.record.reason);
+    let warm_b = solver.solve(&b, Some(&rec_a), deadline);
+    assert_eq!(warm_b.record.status, "optimal", "{}", warm_b.record.reason);
+    assert!(
+        warm_b.record.reason.contains("warm start from sample 0"),
+        "{}",
+        warm_b.record.reason
+    );
+    let cold_b = solver.solve(&b, None, deadline);
+    assert!(cold_b.record.landing_mass_kg.is_finite());
+
+    let tight = StudySolver::<DrlTag>::new(&cfg)
+        .unwrap()
+        .with_warm_iterations(5);
+    let abandoned = tight.solve(&b, Some(&rec_a), deadline);
+    assert_eq!(
+        abandoned.record.status, "iteration_limit",
+        "{}",
+        abandoned.record.reason
+    );
+    assert!(
+        abandoned
+            .record
+            .reason
+            .contains("5 NLP iterations spent, abandoned"),
+        "{}",
+        abandoned.record.reason
+    );
+    assert!(abandoned.record.landing_mass_kg.is_nan());
+    assert_eq!(abandoned.record.velocity_m_s, b.velocity_m_s);
+    let kept = tight.solve_from_parent(&b, Some(&rec_a), deadline);
+    assert_eq!(kept.record.status, "optimal", "{}", kept.record.reason);
+    assert!(
+        !kept.record.reason.contains("warm start"),
+        "{}",
+        kept.record.reason
+    );
+    assert_eq!(kept.record.landing_mass_kg, cold_b.record.landing_mass_kg);
+}

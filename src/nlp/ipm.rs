@@ -167,6 +167,10 @@ pub struct IpmSettings {
     /// Wall-clock deadline: a solve still running at this instant stops with
     /// [`Status::IterationLimit`] and the message "time budget reached". Default none.
     pub deadline: Option<Instant>,
+    /// Iterations shared with other solves ([`super::IterationBudget`]): every iteration and
+    /// restoration iteration draws one, and an empty budget stops the solve with
+    /// [`Status::IterationLimit`] and [`super::ITERATION_BUDGET_REACHED`]. Default none.
+    pub iteration_budget: Option<super::IterationBudget>,
 }
 
 impl Default for IpmSettings {
@@ -190,6 +194,7 @@ impl Default for IpmSettings {
             defer_constraint_pivots: false,
             verbose: false,
             deadline: None,
+            iteration_budget: None,
         }
     }
 }
@@ -713,6 +718,11 @@ fn violation(g: &[f64], cl: &[f64], cu: &[f64]) -> f64 {
 impl<P: Nlp + ?Sized> Solver<'_, P> {
     fn deadline_passed(&self) -> bool {
         self.st.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    /// Draws one iteration from the shared budget; false when it is empty.
+    fn budget_taken(&self) -> bool {
+        self.st.iteration_budget.as_ref().is_none_or(|b| b.take())
     }
 
     fn x_of(&self, v: &[f64]) -> Vec<f64> {
@@ -1307,6 +1317,12 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
             if *iter >= self.st.max_iterations {
                 return Resto::Stop(Status::IterationLimit, "iteration limit reached".into());
             }
+            if !self.budget_taken() {
+                return Resto::Stop(
+                    Status::IterationLimit,
+                    super::ITERATION_BUDGET_REACHED.into(),
+                );
+            }
             *iter += 1;
             self.stats.elastic_subproblems += 1;
             let cn2: f64 = rs.c.iter().map(|v| v * v).sum();
@@ -1823,6 +1839,12 @@ impl<P: Nlp + ?Sized> Solver<'_, P> {
         }
         if iter >= self.st.max_iterations {
             return Some((Status::IterationLimit, "iteration limit reached".into()));
+        }
+        if !self.budget_taken() {
+            return Some((
+                Status::IterationLimit,
+                super::ITERATION_BUDGET_REACHED.into(),
+            ));
         }
         None
     }
@@ -2554,6 +2576,44 @@ mod tests {
         let sol = IpmSolver::new(settings).solve(&mut p, &x0).unwrap();
         assert_eq!(sol.status, Status::IterationLimit);
         assert_eq!(sol.stats.iterations, 2);
+    }
+
+    /// A shared iteration budget stops the solve that finds it empty, and every later solve that
+    /// shares it at once; a budget that suffices changes nothing (HS071 converges to the same
+    /// point in the same number of iterations).
+    #[test]
+    fn iteration_budget_is_shared_and_stops() {
+        let mut p = hs::hs071();
+        let x0 = p.start.clone();
+        let free = IpmSolver::new(IpmSettings::default())
+            .solve(&mut p, &x0)
+            .unwrap();
+        assert_eq!(free.status, Status::Optimal);
+        assert!(free.stats.iterations > 3, "{}", free.stats.iterations);
+        let ample = super::super::IterationBudget::new(1000);
+        let with = IpmSolver::new(IpmSettings {
+            iteration_budget: Some(ample.clone()),
+            ..IpmSettings::default()
+        })
+        .solve(&mut p, &x0)
+        .unwrap();
+        assert_eq!(with.status, Status::Optimal);
+        assert_eq!(with.stats.iterations, free.stats.iterations);
+        assert_eq!(with.x, free.x);
+        assert!(ample.remaining() < 1000 && !ample.spent());
+        let budget = super::super::IterationBudget::new(3);
+        let settings = IpmSettings {
+            iteration_budget: Some(budget.clone()),
+            ..IpmSettings::default()
+        };
+        let sol = IpmSolver::new(settings.clone()).solve(&mut p, &x0).unwrap();
+        assert_eq!(sol.status, Status::IterationLimit);
+        assert_eq!(sol.message, super::super::ITERATION_BUDGET_REACHED);
+        assert_eq!(sol.stats.iterations, 3);
+        assert!(budget.spent());
+        let again = IpmSolver::new(settings).solve(&mut p, &x0).unwrap();
+        assert_eq!(again.status, Status::IterationLimit);
+        assert_eq!(again.stats.iterations, 0);
     }
 
     /// Evaluation failures at trial points are backtracked (x* = 1.9 within 1e-6); a failure at

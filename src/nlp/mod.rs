@@ -29,7 +29,9 @@ mod sqp;
 
 pub use ipm::{IpmSettings, IpmSolver};
 pub use problem::{EvalError, HessianBlockShape, Nlp, SocConstraint};
-pub use settings::{Convexification, NlpMethod, SqpSettings};
+pub use settings::{
+    Convexification, IterationBudget, NlpMethod, SqpSettings, ITERATION_BUDGET_REACHED,
+};
 pub use solution::{NlpSolution, SolveStats, Status, WarmMultipliers};
 pub use sqp::SqpSolver;
 

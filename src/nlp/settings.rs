@@ -22,6 +22,52 @@ pub enum NlpMethod {
     InteriorPoint,
 }
 
+/// A number of NLP iterations shared by every solve whose settings hold a clone of it (the
+/// interior point's iterations and restoration iterations, the SQP's iterations): each draws
+/// one before it runs, and a solve that finds it empty stops with
+/// [`crate::nlp::Status::IterationLimit`] and the message [`ITERATION_BUDGET_REACHED`]. Unlike
+/// the wall-clock deadline it makes a bounded computation independent of the machine's speed
+/// and load (the study's warm attempts, `study::solve`). Clones share the count; two budgets
+/// are equal when they are the same count.
+#[derive(Debug, Clone)]
+pub struct IterationBudget(std::sync::Arc<std::sync::atomic::AtomicUsize>);
+
+/// The message of a solve stopped by its [`IterationBudget`].
+pub const ITERATION_BUDGET_REACHED: &str = "iteration budget reached";
+
+impl IterationBudget {
+    /// A budget of `iterations`.
+    pub fn new(iterations: usize) -> Self {
+        Self(std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(
+            iterations,
+        )))
+    }
+
+    /// Draws one iteration; false (and nothing drawn) when the budget is empty.
+    pub fn take(&self) -> bool {
+        use std::sync::atomic::Ordering;
+        self.0
+            .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| n.checked_sub(1))
+            .is_ok()
+    }
+
+    /// Iterations left.
+    pub fn remaining(&self) -> usize {
+        self.0.load(std::sync::atomic::Ordering::SeqCst)
+    }
+
+    /// Whether the budget is empty.
+    pub fn spent(&self) -> bool {
+        self.remaining() == 0
+    }
+}
+
+impl PartialEq for IterationBudget {
+    fn eq(&self, other: &Self) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
 /// Settings of [`crate::nlp::SqpSolver`]. All tolerances apply to the scaled problem.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SqpSettings {
@@ -78,6 +124,9 @@ pub struct SqpSettings {
     /// [`crate::nlp::Status::IterationLimit`] and the message "time budget reached". Default
     /// none.
     pub deadline: Option<std::time::Instant>,
+    /// Iterations shared with other solves ([`IterationBudget`]); [`crate::ocp::solve`] passes
+    /// it to the interior point. Default none.
+    pub iteration_budget: Option<IterationBudget>,
     /// The NLP solver used by [`crate::ocp::solve`]. Default [`NlpMethod::Sqp`].
     pub method: NlpMethod,
     /// [`crate::ocp::solve`] uses the exact second derivatives of the dynamics and path
@@ -132,6 +181,7 @@ impl Default for SqpSettings {
             qp_iterative_refinement: false,
             verbose: false,
             deadline: None,
+            iteration_budget: None,
             method: NlpMethod::Sqp,
             exact_hessian: true,
             warm_start: false,

@@ -438,6 +438,12 @@ impl<'a> SqpRun<'a> {
         if st.deadline.is_some_and(|d| Instant::now() >= d) {
             return Some((Status::IterationLimit, "time budget reached".into()));
         }
+        if st.iteration_budget.as_ref().is_some_and(|b| !b.take()) {
+            return Some((
+                Status::IterationLimit,
+                super::settings::ITERATION_BUDGET_REACHED.into(),
+            ));
+        }
         let (viol_max, viol1) = violation(&self.pt.g, &self.data.cl, &self.data.cu);
         if self.last_kkt_holds(viol_max) {
             return Some((Status::Optimal, "KKT conditions satisfied".into()));

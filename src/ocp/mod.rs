@@ -94,6 +94,7 @@ pub fn solve(ocp: &Ocp, guess: &OcpGuess, settings: &SqpSettings) -> Result<OcpS
                 acceptable_iterations: settings.acceptable_iterations,
                 verbose: settings.verbose,
                 deadline: settings.deadline,
+                iteration_budget: settings.iteration_budget.clone(),
                 ..IpmSettings::default()
             };
             if settings.warm_start {

@@ -266,11 +266,18 @@ impl RecoveryOptions {
         self.guidance.deadline = Some(deadline);
     }
 
-    /// Whether the deadline of [`Self::set_deadline`] has passed (never without one).
+    /// Whether the deadline of [`Self::set_deadline`] has passed (never without one), or the
+    /// shared [`crate::nlp::IterationBudget`] of `sqp.iteration_budget` is spent: the stages
+    /// between the NLP solves stop at either.
     pub fn past_deadline(&self) -> bool {
         self.sqp
             .deadline
             .is_some_and(|d| std::time::Instant::now() >= d)
+            || self
+                .sqp
+                .iteration_budget
+                .as_ref()
+                .is_some_and(|b| b.spent())
     }
 
     /// The options [`crate::recovery::solve_recovery`] uses for `strategy`:

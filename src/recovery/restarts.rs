@@ -20,7 +20,7 @@ use super::solution::Result;
 /// barrier and its own multipliers it cycles again (DRL 1741 m/s, 58.6°, 87.5 km: three times
 /// 500 iterations), while re-centred it converges (DRL 1669.9 m/s, 50.3°, 84.2 km: 500 + 79
 /// iterations to 1704.39 kg, where the multistart found 1664.91 kg). A solve stopped by the
-/// time budget is not restarted. Iterations and times add up.
+/// time budget or its iteration budget is not restarted. Iterations and times add up.
 ///
 /// With `sqp_lead` > 0 and the interior-point method chosen, that many Sℓ1QP iterations run
 /// first and the interior-point method starts from their last iterate (when it is finite):
@@ -70,7 +70,10 @@ pub(crate) fn solve_with_restarts(
             && opts.recentre_after_iteration_limit
             && sol.status == Status::IterationLimit
             && !recentred;
-        if (!restart && !stalled) || sol.message.contains("time budget") {
+        if (!restart && !stalled)
+            || sol.message.contains("time budget")
+            || sol.message.contains(crate::nlp::ITERATION_BUDGET_REACHED)
+        {
             break;
         }
         let mut g = sol.to_guess();

@@ -13,7 +13,11 @@
 //!   [`crate::recovery::solve_recovery_warm`] from it (the neighbour's structure only; the
 //!   reason notes "warm start from sample N"); a neighbour without a stored solution gives a
 //!   failed record with status [`STATUS_NO_WARM_START`] at once (a cold solve would only
-//!   repeat the sample's first solve). The batch's polishing pass calls it.
+//!   repeat the sample's first solve). The batch's polishing pass calls it. A warm start may
+//!   spend [`WARM_ATTEMPT_ITERATIONS`] NLP iterations in all its solves
+//!   ([`crate::nlp::IterationBudget`]); one that spends them is abandoned, whatever it
+//!   reached, with a failed record (status `iteration_limit`), so that the batch solves the
+//!   sample cold (first round) or tries its next restart.
 //! * Retries (SPEC §3 "a point is called infeasible only after multistart"; seed 000)
 //!   alternate the two kinds of restart: an odd attempt `k` warm-starts from the
 //!   ((k + 1)/2)-th nearest solved neighbour when there is one with a solution (the nearest
@@ -54,6 +58,15 @@ pub fn multistart_ranges(strategy: Strategy) -> [(f64, f64); 2] {
         Strategy::Rtls => [(60_000.0, 110_000.0), (0.6, 0.95)],
     }
 }
+
+/// The NLP iterations a warm start from a solved neighbour may spend, in all its solves (the
+/// main solve, its restarts, the mesh refinement and the tightened phase), before it is
+/// abandoned and the sample is solved cold ([`crate::batch::SampleSolver::solve_from_parent`]).
+/// An iteration count, not a time, so that the study's results do not depend on the machine's
+/// load. Measured on the DRL design of `configs/refine_drl.toml` (`docs/performance.md`): the
+/// warm solves kept take a median of 408 iterations and ten of 174 more than 1500, while the
+/// warm attempts that ended unsettled took 16–237 s each before their cold solve (2–74 s).
+pub const WARM_ATTEMPT_ITERATIONS: usize = 1500;
 
 /// Number of multistart points drawn (attempt k uses point k − 1 modulo this).
 pub const MULTISTART_POINTS: usize = 8;
@@ -104,6 +117,8 @@ pub const STATUS_INVALID_INPUT: &str = "invalid_input";
 pub struct StudySolver<T: StrategyTag> {
     cfg: Config,
     dynm: Arc<RecoveryDynamics>,
+    /// The NLP iterations a warm start may spend ([`WARM_ATTEMPT_ITERATIONS`]).
+    warm_iterations: usize,
     _tag: std::marker::PhantomData<T>,
 }
 
@@ -113,8 +128,16 @@ impl<T: StrategyTag> StudySolver<T> {
         Ok(Self {
             cfg: cfg.clone(),
             dynm: Arc::new(crate::dynamics::RecoveryDynamics::from_config(cfg)?),
+            warm_iterations: WARM_ATTEMPT_ITERATIONS,
             _tag: std::marker::PhantomData,
         })
+    }
+
+    /// The same solver with another budget for each warm start (default
+    /// [`WARM_ATTEMPT_ITERATIONS`]).
+    pub fn with_warm_iterations(mut self, iterations: usize) -> Self {
+        self.warm_iterations = iterations;
+        self
     }
 
     fn solve_with(&self, sample: &Sample, deadline: Instant, attempt: usize) -> Tagged<T> {
@@ -140,10 +163,29 @@ impl<T: StrategyTag> StudySolver<T> {
         let inputs = self.inputs(sample);
         let mut opts = RecoveryOptions::for_strategy(&self.cfg, T::STRATEGY);
         opts.set_deadline(deadline);
+        let budget = crate::nlp::IterationBudget::new(self.warm_iterations);
+        opts.sqp.iteration_budget = Some(budget.clone());
         let t0 = Instant::now();
         let res = crate::recovery::solve_recovery_warm(&self.cfg, &inputs, &self.dynm, &opts, ws);
         let note = Some(format!("warm start from sample {}", warm.id));
-        Some(Tagged::new(self.finish(sample, res, t0, note)))
+        let rec = self.finish(sample, res, t0, note);
+        if !budget.spent() {
+            return Some(Tagged::new(rec));
+        }
+        // abandoned whatever it reached: the batch then solves the sample cold
+        let mut failed = SolveRecord::failed(
+            sample.id,
+            crate::nlp::Status::IterationLimit.as_str(),
+            &format!(
+                "warm start from sample {}: {} NLP iterations spent, abandoned",
+                warm.id, self.warm_iterations
+            ),
+        );
+        failed.kind = rec.kind;
+        (failed.velocity_m_s, failed.fpa_deg, failed.third) =
+            (rec.velocity_m_s, rec.fpa_deg, rec.third);
+        failed.solve_time_s = rec.solve_time_s;
+        Some(Tagged::new(failed))
     }
 
     fn inputs(&self, sample: &Sample) -> MecoInputs {
