@@ -70,10 +70,8 @@ pub(crate) fn solve_with_restarts(
             && opts.recentre_after_iteration_limit
             && sol.status == Status::IterationLimit
             && !recentred;
-        if (!restart && !stalled)
-            || sol.message.contains("time budget")
-            || sol.message.contains(crate::nlp::ITERATION_BUDGET_REACHED)
-        {
+        // a solve stopped by the clock or by its iteration budget is not restarted
+        if (!restart && !stalled) || opts.past_deadline() {
             break;
         }
         let mut g = sol.to_guess();

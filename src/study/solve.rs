@@ -167,25 +167,20 @@ impl<T: StrategyTag> StudySolver<T> {
         opts.sqp.iteration_budget = Some(budget.clone());
         let t0 = Instant::now();
         let res = crate::recovery::solve_recovery_warm(&self.cfg, &inputs, &self.dynm, &opts, ws);
-        let note = Some(format!("warm start from sample {}", warm.id));
-        let rec = self.finish(sample, res, t0, note);
-        if !budget.spent() {
-            return Some(Tagged::new(rec));
+        if budget.spent() {
+            // abandoned whatever it reached: the batch then solves the sample cold
+            let failed = SolveRecord::failed(
+                sample.id,
+                crate::nlp::Status::IterationLimit.as_str(),
+                &format!(
+                    "warm start from sample {}: {} NLP iterations spent, abandoned",
+                    warm.id, self.warm_iterations
+                ),
+            );
+            return Some(Tagged::new(self.stamp(sample, failed, t0, None)));
         }
-        // abandoned whatever it reached: the batch then solves the sample cold
-        let mut failed = SolveRecord::failed(
-            sample.id,
-            crate::nlp::Status::IterationLimit.as_str(),
-            &format!(
-                "warm start from sample {}: {} NLP iterations spent, abandoned",
-                warm.id, self.warm_iterations
-            ),
-        );
-        failed.kind = rec.kind;
-        (failed.velocity_m_s, failed.fpa_deg, failed.third) =
-            (rec.velocity_m_s, rec.fpa_deg, rec.third);
-        failed.solve_time_s = rec.solve_time_s;
-        Some(Tagged::new(failed))
+        let note = Some(format!("warm start from sample {}", warm.id));
+        Some(Tagged::new(self.finish(sample, res, t0, note)))
     }
 
     fn inputs(&self, sample: &Sample) -> MecoInputs {
@@ -206,7 +201,7 @@ impl<T: StrategyTag> StudySolver<T> {
         t0: Instant,
         note: Option<String>,
     ) -> SolveRecord {
-        let mut rec = match res {
+        let rec = match res {
             Ok(sol) => record_of(&self.cfg, sample, &sol),
             // a MECO condition the model cannot represent (e.g. an RTLS downrange that the
             // pad's latitude cannot reach) is an input outside the model, not a solver failure
@@ -215,6 +210,18 @@ impl<T: StrategyTag> StudySolver<T> {
             }
             Err(e) => SolveRecord::failed(sample.id, "numerical_failure", &e.to_string()),
         };
+        self.stamp(sample, rec, t0, note)
+    }
+
+    /// `rec` with the sample's id, kind and inputs, the time since `t0` and `note` appended to
+    /// the reason.
+    fn stamp(
+        &self,
+        sample: &Sample,
+        mut rec: SolveRecord,
+        t0: Instant,
+        note: Option<String>,
+    ) -> SolveRecord {
         rec.id = sample.id;
         rec.kind = sample.kind.as_str().to_string();
         rec.velocity_m_s = sample.velocity_m_s;
