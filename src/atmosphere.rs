@@ -47,7 +47,7 @@
 //!   (geometric 11.019, 20.063, 32.162, 47.350, 51.413, 71.802 km, see [`layer_breakpoints_m`])
 //!   d ln ρ/dh jumps by −ΔL_M·(dH/dZ)/T_M, so dρ/dh changes by a factor 1.235 at 11 km and by
 //!   3–8 % at the others (1.029, 1.051, 0.924, 0.918, 1.026). This kink is part of the standard
-//!   and is kept.
+//!   and [`us76`] keeps it; [`us76_smooth`] (below) removes it for the optimiser.
 //! - **T(h)** and **a(h)** have the standard's kinks at those breakpoints and at 86 km (lapse
 //!   −2 K/km' below, isothermal above; a is held above 86 km). T is C¹ from 86 to 1000 km and
 //!   at 80 km. At −5 km (clamp) and at 1000 km (T held) the temperature slope changes to zero.
@@ -55,6 +55,19 @@
 //!   neighbouring 1 km intervals: the switch of N2 from M0 to M(N2) at 100 km (a 3 % step in
 //!   N2's d ln n/dh), the appearance of hydrogen at 150 km (7e-6 of n) and the end of hydrogen's
 //!   flux term at 500 km.
+//!
+//! # The optimiser's atmosphere ([`us76_smooth`])
+//! The recovery dynamics, whose second derivatives the interior-point method uses exactly, see
+//! ρ and a through [`us76_smooth`]: the standard with each lapse-rate breakpoint below 86 km
+//! (and a's seam at 86 km) replaced, over ±300 m, by a quintic-smoothstep blend of the two
+//! layers' formulas, so that p, ρ and a are C² there (ρ stays C¹ at 86 km, the Hermite blend
+//! above). A kink in ρ is a jump in the gradient of every drag, dynamic-pressure and heat-flux
+//! term of the collocation defects and path rows at the nodes near that altitude: Newton steps
+//! that move a node across it see a different model on each side, the filter rejects them, and
+//! the iterations stall (a DRL point whose entry burn spans 60–45 km sat for 400 iterations at
+//! μ = 1e-7 with the blend off). The blend departs from the standard by at most 0.07 % in ρ,
+//! 0.001 % in p and 0.1 m/s in a, near 11 km; `docs/models.md` ("Atmosphere") and
+//! `docs/performance.md` give its effect on the optima and the solve times.
 //!
 //! # Performance
 //! A call does no allocation and no search: the lower atmosphere scans seven layer bases, the
@@ -220,6 +233,121 @@ pub fn us76_checked(altitude_m: f64) -> Result<AtmosphereSample, AtmosphereError
 /// milliseconds once). Optional; useful before timing or parallel work.
 pub fn init() {
     upper::init();
+}
+
+/// Half-width of the C² blend of [`us76_smooth`] at each lapse-rate breakpoint, m.
+pub const SMOOTH_HALF_WIDTH_M: f64 = 300.0;
+
+/// The quintic smoothstep `s(t) = 6t⁵ − 15t⁴ + 10t³` of `t = (x/w + 1)/2` and its first two
+/// derivatives in `x`: 0 below the window, 1 above it, C² at both ends.
+fn blend_weight(x: f64, w: f64) -> (f64, f64, f64) {
+    let t = 0.5 * (x / w + 1.0);
+    if t <= 0.0 {
+        (0.0, 0.0, 0.0)
+    } else if t >= 1.0 {
+        (1.0, 0.0, 0.0)
+    } else {
+        let u = 1.0 - t;
+        (
+            t * t * t * (10.0 - 15.0 * t + 6.0 * t * t),
+            30.0 * t * t * u * u / (2.0 * w),
+            60.0 * t * u * (u - t) / (4.0 * w * w),
+        )
+    }
+}
+
+/// `(value, d/dh, d²/dh²)` of `(1 − s) lo + s hi` with the blend weight `(s, s′, s″)`.
+fn blend(s: (f64, f64, f64), lo: (f64, f64, f64), hi: (f64, f64, f64)) -> (f64, f64, f64) {
+    let (w0, w1, w2) = s;
+    let d = (hi.0 - lo.0, hi.1 - lo.1);
+    (
+        lo.0 + w0 * d.0,
+        lo.1 + w0 * d.1 + w1 * d.0,
+        (1.0 - w0) * lo.2 + w0 * hi.2 + 2.0 * w1 * d.1 + w2 * d.0,
+    )
+}
+
+/// [`us76`] made C² for a Newton-type optimiser (whose Hessian the standard's kinks would make
+/// discontinuous): within ±[`SMOOTH_HALF_WIDTH_M`] of each lapse-rate breakpoint below 86 km
+/// (module docs, "Smoothness"), pressure, density and speed of sound are the blend
+///
+/// ```text
+/// f̃(h) = (1 − s) f_below(h) + s f_above(h),   s = 6t⁵ − 15t⁴ + 10t³,  t = (h − h_b + w)/(2w)
+/// ```
+///
+/// of the two layers' formulas (each continued across the breakpoint), with the exact first and
+/// second derivatives of the blend; the speed of sound's kink at 86 km (held constant above) is
+/// blended the same way. Outside the windows the standard is returned unchanged. The blend
+/// departs from the standard by at most 0.07 % in ρ, 0.001 % in p and 0.1 m/s in `a` (near
+/// 11 km, the largest lapse-rate change; measured over every window by
+/// `smooth_atmosphere_is_c2_and_within_its_stated_departure`), far inside the standard's own
+/// departure from any real atmosphere.
+/// The temperature field is the standard's.
+pub fn us76_smooth(altitude_m: f64) -> AtmosphereSample {
+    let w = SMOOTH_HALF_WIDTH_M;
+    let mut s = us76(altitude_m);
+    for (i, hb) in lower::layer_breakpoints_m().into_iter().enumerate() {
+        let x = altitude_m - hb;
+        if x.abs() >= w {
+            continue;
+        }
+        let (lo, hi) = (
+            lower::sample_in_layer(altitude_m, i),
+            lower::sample_in_layer(altitude_m, i + 1),
+        );
+        let wt = blend_weight(x, w);
+        let p = blend(
+            wt,
+            (lo.pressure_pa, lo.dpressure_dh, lo.d2pressure_dh2),
+            (hi.pressure_pa, hi.dpressure_dh, hi.d2pressure_dh2),
+        );
+        let rho = blend(
+            wt,
+            (lo.density_kg_m3, lo.ddensity_dh, lo.d2density_dh2),
+            (hi.density_kg_m3, hi.ddensity_dh, hi.d2density_dh2),
+        );
+        let a = blend(
+            wt,
+            (
+                lo.speed_of_sound_m_s,
+                lo.dspeed_of_sound_dh,
+                lo.d2speed_of_sound_dh2,
+            ),
+            (
+                hi.speed_of_sound_m_s,
+                hi.dspeed_of_sound_dh,
+                hi.d2speed_of_sound_dh2,
+            ),
+        );
+        (s.pressure_pa, s.dpressure_dh, s.d2pressure_dh2) = p;
+        (s.density_kg_m3, s.ddensity_dh, s.d2density_dh2) = rho;
+        (
+            s.speed_of_sound_m_s,
+            s.dspeed_of_sound_dh,
+            s.d2speed_of_sound_dh2,
+        ) = a;
+        return s;
+    }
+    let x = altitude_m - Z86_M;
+    if x.abs() < w {
+        let lo = lower::sample_in_layer(altitude_m, 6);
+        let a86 = us76(Z86_M).speed_of_sound_m_s;
+        let a = blend(
+            blend_weight(x, w),
+            (
+                lo.speed_of_sound_m_s,
+                lo.dspeed_of_sound_dh,
+                lo.d2speed_of_sound_dh2,
+            ),
+            (a86, 0.0, 0.0),
+        );
+        (
+            s.speed_of_sound_m_s,
+            s.dspeed_of_sound_dh,
+            s.d2speed_of_sound_dh2,
+        ) = a;
+    }
+    s
 }
 
 #[cfg(test)]
@@ -477,6 +605,123 @@ mod tests {
         for z in [86_000.0, 120_000.0, 999_000.0, 5_000_000.0] {
             let s = us76(z);
             assert!((s.speed_of_sound_m_s - a86).abs() < 1e-6 && s.dspeed_of_sound_dh == 0.0);
+        }
+    }
+
+    /// `f(h)` and its first two derivatives as the smoothed sample returns them.
+    fn smooth_parts(h: f64) -> [(f64, f64, f64); 2] {
+        let s = us76_smooth(h);
+        [
+            (s.density_kg_m3, s.ddensity_dh, s.d2density_dh2),
+            (
+                s.speed_of_sound_m_s,
+                s.dspeed_of_sound_dh,
+                s.d2speed_of_sound_dh2,
+            ),
+        ]
+    }
+
+    /// The breakpoints [`us76_smooth`] blends.
+    fn blended_breakpoints() -> Vec<f64> {
+        let mut b = layer_breakpoints_m().to_vec();
+        b.push(Z86_M);
+        b
+    }
+
+    #[test]
+    fn val_smooth_atmosphere_derivatives_match_differences() {
+        // Across every blending window and a little beyond: the first and second derivative
+        // fields against central differences of the returned values and first derivatives
+        // (step 5 cm; tolerance 1e-4 of the derivative's scale: the differences' truncation
+        // error f‴ dz²/6 is below 1e-6 of it over a window of ±300 m).
+        let dz = 0.05;
+        for hb in blended_breakpoints() {
+            // each quantity's scale floored at a hundredth of the standard's slope jump at hb
+            // (the blend's derivatives are of that size across the window)
+            let (std_lo, std_hi) = (us76(hb - 1e-6), us76(hb + 1e-6));
+            let jump = [
+                (std_hi.ddensity_dh - std_lo.ddensity_dh).abs(),
+                (std_hi.dspeed_of_sound_dh - std_lo.dspeed_of_sound_dh).abs(),
+            ];
+            let mut h = hb - 1.2 * SMOOTH_HALF_WIDTH_M + 0.123;
+            while h < hb + 1.2 * SMOOTH_HALF_WIDTH_M {
+                let (lo, mid, hi) = (smooth_parts(h - dz), smooth_parts(h), smooth_parts(h + dz));
+                for (q, name) in ["rho", "a"].iter().enumerate() {
+                    let d1 = (hi[q].0 - lo[q].0) / (2.0 * dz);
+                    let d2 = (hi[q].1 - lo[q].1) / (2.0 * dz);
+                    let scale1 = mid[q].1.abs().max(0.01 * jump[q]);
+                    assert!(
+                        (d1 - mid[q].1).abs() <= 1e-4 * scale1,
+                        "d{name}/dh at {h} m: field {:e}, difference {d1:e}",
+                        mid[q].1
+                    );
+                    // the second derivative's scale: the first derivative over 300 m
+                    let scale2 = mid[q].2.abs().max(jump[q] / SMOOTH_HALF_WIDTH_M);
+                    assert!(
+                        (d2 - mid[q].2).abs() <= 1e-4 * scale2,
+                        "d²{name}/dh² at {h} m: field {:e}, difference {d2:e}",
+                        mid[q].2
+                    );
+                }
+                h += 7.0;
+            }
+        }
+    }
+
+    #[test]
+    fn smooth_atmosphere_is_c2_and_within_its_stated_departure() {
+        let w = SMOOTH_HALF_WIDTH_M;
+        for hb in blended_breakpoints() {
+            // the standard's slope jumps at hb; the blend's first and second derivatives are
+            // continuous there and at the window's edges (to 1e-6 of that jump, and of the
+            // jump over w for the curvature: the blend is C², its third derivative jumps)
+            let eps = 1e-6;
+            let (std_lo, std_hi) = (us76(hb - eps), us76(hb + eps));
+            let std_jump = [
+                (std_hi.ddensity_dh - std_lo.ddensity_dh).abs(),
+                (std_hi.dspeed_of_sound_dh - std_lo.dspeed_of_sound_dh).abs(),
+            ];
+            // ρ at 86 km is the standard's C¹ Hermite blend (module docs), left as it is
+            let first = usize::from(hb == Z86_M);
+            for x in [hb, hb - w, hb + w] {
+                let (lo, hi) = (smooth_parts(x - eps), smooth_parts(x + eps));
+                for q in first..2 {
+                    let scale = std_jump[q].max(1e-12);
+                    assert!(
+                        (hi[q].1 - lo[q].1).abs() <= 1e-6 * scale,
+                        "slope jump of quantity {q} at {x} m (breakpoint {hb} m)"
+                    );
+                    assert!(
+                        (hi[q].2 - lo[q].2).abs() <= 1e-6 * scale / w,
+                        "curvature jump of quantity {q} at {x} m (breakpoint {hb} m)"
+                    );
+                }
+            }
+            let jump_std = (std_hi.dspeed_of_sound_dh - std_lo.dspeed_of_sound_dh).abs();
+            assert!(
+                jump_std > 1e-4,
+                "the standard's da/dh jumps at {hb} m: {jump_std}"
+            );
+            // the departure from the standard, largest at hb, within the module docs' bounds
+            let mut h = hb - w;
+            while h <= hb + w {
+                let (s, t) = (us76_smooth(h), us76(h));
+                let drho = (s.density_kg_m3 / t.density_kg_m3 - 1.0).abs();
+                let da = (s.speed_of_sound_m_s - t.speed_of_sound_m_s).abs();
+                let dp = (s.pressure_pa / t.pressure_pa - 1.0).abs();
+                assert!(drho <= 7e-4, "ρ departs by {drho:e} at {h} m");
+                assert!(dp <= 1e-5, "p departs by {dp:e} at {h} m");
+                assert!(da <= 0.1, "a departs by {da} m/s at {h} m");
+                h += 11.0;
+            }
+        }
+        // outside the windows, the standard itself
+        let mut h = -4_700.0;
+        while h < 200_000.0 {
+            if blended_breakpoints().iter().all(|b| (h - b).abs() >= w) {
+                assert_eq!(us76_smooth(h), us76(h), "{h} m");
+            }
+            h += 613.0;
         }
     }
 }

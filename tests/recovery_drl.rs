@@ -220,3 +220,27 @@ fn stalled_interior_point_is_recentred_to_the_optimum() {
         sol.landing_mass_kg
     );
 }
+
+/// DRL 1580.757 m/s, 71.269°, 92.470 km (a sample of `configs/refine_drl.toml`): the entry burn
+/// spans 60–45 km, across two of the standard atmosphere's lapse-rate breakpoints (47.35 and
+/// 51.41 km), where dρ/dh jumps. With those kinks in the dynamics the first solve sat at
+/// μ = 1e-7 for 400 iterations, the filter rejecting full steps, until its iteration limit;
+/// the re-centred restart stalled again and the cascade ended in another basin, 5.9 kg lighter
+/// (1645.30 kg), after 10 NLP solves. With the C² blend (`atmosphere::us76_smooth`) the first
+/// solve converges (123 iterations) to the optimum near 1651.2 kg.
+#[test]
+fn a_point_that_stalled_at_the_atmosphere_kinks_converges_in_its_first_solve() {
+    let sol = solve_drl_at(1580.7573224878981, 71.2687356552108, 92.46996526342551);
+    let first = &sol.attempts[0];
+    assert_eq!(first.status, Status::Optimal, "{}", first.message);
+    assert!(
+        first.iterations < Config::default().solver.max_iterations as usize,
+        "the first solve took {} iterations",
+        first.iterations
+    );
+    assert!(
+        sol.landing_mass_kg > 1650.5,
+        "m_f = {:.2} kg: not the optimum near 1651.2 kg",
+        sol.landing_mass_kg
+    );
+}

@@ -175,9 +175,15 @@ fn layer_index(h: f64) -> usize {
 /// clamps). Derivatives are those of the layer containing `z_m`; at a layer base the upper
 /// layer's one-sided derivative is returned.
 pub(super) fn sample(z_m: f64) -> AtmosphereSample {
+    sample_in_layer(z_m, layer_index(geopotential(z_m).0))
+}
+
+/// The formulas of layer `b` (0–6) evaluated at geometric altitude `z_m`, also outside the
+/// layer (its analytic continuation, which the C² blend of [`super::us76_smooth`] mixes with
+/// the neighbouring layer's).
+pub(super) fn sample_in_layer(z_m: f64, b: usize) -> AtmosphereSample {
     let tab = tables();
     let (h, dh_dz) = geopotential(z_m);
-    let b = layer_index(h);
     let lapse = LAPSE_K_M[b];
     let dh = h - H_BASE_M[b];
     let tm = tab.t_base_k[b] + lapse * dh;

@@ -18,7 +18,9 @@
 //! force during burns (seed 001 §3.5; a documented modelling assumption, SPEC §2.3); `k_p = 1`
 //! while coasting. The air is at rest in the Earth-fixed frame (no winds), so v is also the
 //! air-relative velocity. The speed entering v̂ and Mach is `V = √(v·v + ε²)`, ε = 1 mm/s, so the
-//! model is defined at rest.
+//! model is defined at rest. ρ, the ambient pressure and the speed of sound come from
+//! [`atmosphere::us76_smooth`], the US 1976 atmosphere blended to C² over ±300 m at its
+//! lapse-rate breakpoints, so that the optimiser's exact second derivatives are continuous.
 //!
 //! Every model is generic over [`Scalar`]; [`RecoveryDynamics::jacobian`] evaluates it once with
 //! [`Dual<11>`] seeded on (r, v, m, u, τ) for the exact Jacobian — the equations are written
@@ -137,7 +139,7 @@ impl RecoveryDynamics {
         let v = [x[3], x[4], x[5]];
         let m = x[6];
         let h = self.earth.altitude(&r);
-        let atm = atmosphere::us76(h.re());
+        let atm = atmosphere::us76_smooth(h.re());
         let rho = h.chain(atm.density_kg_m3, atm.ddensity_dh, atm.d2density_dh2);
         let p_atm = h.chain(atm.pressure_pa, atm.dpressure_dh, atm.d2pressure_dh2);
         let a_snd = h.chain(
