@@ -288,66 +288,49 @@ pub fn us76_smooth(altitude_m: f64) -> AtmosphereSample {
     let mut s = us76(altitude_m);
     for (i, hb) in lower::layer_breakpoints_m().into_iter().enumerate() {
         let x = altitude_m - hb;
-        if x.abs() >= w {
-            continue;
+        if x.abs() < w {
+            let wt = blend_weight(x, w);
+            let lo = lower::sample_in_layer(altitude_m, i).jets();
+            let hi = lower::sample_in_layer(altitude_m, i + 1).jets();
+            s.set_jets([0, 1, 2].map(|k| blend(wt, lo[k], hi[k])));
+            return s;
         }
-        let (lo, hi) = (
-            lower::sample_in_layer(altitude_m, i),
-            lower::sample_in_layer(altitude_m, i + 1),
-        );
-        let wt = blend_weight(x, w);
-        let p = blend(
-            wt,
-            (lo.pressure_pa, lo.dpressure_dh, lo.d2pressure_dh2),
-            (hi.pressure_pa, hi.dpressure_dh, hi.d2pressure_dh2),
-        );
-        let rho = blend(
-            wt,
-            (lo.density_kg_m3, lo.ddensity_dh, lo.d2density_dh2),
-            (hi.density_kg_m3, hi.ddensity_dh, hi.d2density_dh2),
-        );
-        let a = blend(
-            wt,
-            (
-                lo.speed_of_sound_m_s,
-                lo.dspeed_of_sound_dh,
-                lo.d2speed_of_sound_dh2,
-            ),
-            (
-                hi.speed_of_sound_m_s,
-                hi.dspeed_of_sound_dh,
-                hi.d2speed_of_sound_dh2,
-            ),
-        );
-        (s.pressure_pa, s.dpressure_dh, s.d2pressure_dh2) = p;
-        (s.density_kg_m3, s.ddensity_dh, s.d2density_dh2) = rho;
-        (
-            s.speed_of_sound_m_s,
-            s.dspeed_of_sound_dh,
-            s.d2speed_of_sound_dh2,
-        ) = a;
-        return s;
     }
     let x = altitude_m - Z86_M;
     if x.abs() < w {
-        let lo = lower::sample_in_layer(altitude_m, 6);
+        let mut j = s.jets();
+        let below = lower::sample_in_layer(altitude_m, 6).jets()[2];
         let a86 = us76(Z86_M).speed_of_sound_m_s;
-        let a = blend(
-            blend_weight(x, w),
-            (
-                lo.speed_of_sound_m_s,
-                lo.dspeed_of_sound_dh,
-                lo.d2speed_of_sound_dh2,
-            ),
-            (a86, 0.0, 0.0),
-        );
-        (
-            s.speed_of_sound_m_s,
-            s.dspeed_of_sound_dh,
-            s.d2speed_of_sound_dh2,
-        ) = a;
+        j[2] = blend(blend_weight(x, w), below, (a86, 0.0, 0.0));
+        s.set_jets(j);
     }
     s
+}
+
+impl AtmosphereSample {
+    /// `(value, d/dh, d²/dh²)` of the pressure, the density and the speed of sound.
+    fn jets(&self) -> [(f64, f64, f64); 3] {
+        [
+            (self.pressure_pa, self.dpressure_dh, self.d2pressure_dh2),
+            (self.density_kg_m3, self.ddensity_dh, self.d2density_dh2),
+            (
+                self.speed_of_sound_m_s,
+                self.dspeed_of_sound_dh,
+                self.d2speed_of_sound_dh2,
+            ),
+        ]
+    }
+
+    /// Sets the fields of [`Self::jets`].
+    fn set_jets(&mut self, [p, rho, a]: [(f64, f64, f64); 3]) {
+        (self.pressure_pa, self.dpressure_dh, self.d2pressure_dh2) = p;
+        (self.density_kg_m3, self.ddensity_dh, self.d2density_dh2) = rho;
+        (
+            self.speed_of_sound_m_s,
+            self.dspeed_of_sound_dh,
+            self.d2speed_of_sound_dh2,
+        ) = a;
+    }
 }
 
 #[cfg(test)]
@@ -610,15 +593,8 @@ mod tests {
 
     /// `f(h)` and its first two derivatives as the smoothed sample returns them.
     fn smooth_parts(h: f64) -> [(f64, f64, f64); 2] {
-        let s = us76_smooth(h);
-        [
-            (s.density_kg_m3, s.ddensity_dh, s.d2density_dh2),
-            (
-                s.speed_of_sound_m_s,
-                s.dspeed_of_sound_dh,
-                s.d2speed_of_sound_dh2,
-            ),
-        ]
+        let [_, rho, a] = us76_smooth(h).jets();
+        [rho, a]
     }
 
     /// The breakpoints [`us76_smooth`] blends.
